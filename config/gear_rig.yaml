@@ -1,0 +1,52 @@
+# gear_rig_sim parameters: the paper's Table 1 and section 4 values (SI units, radians).
+# One file for the command line (--config) and for ROS 2 (ros2 run ... --ros-args --params-file).
+# Any key may be overridden with --set KEY=VALUE (the dotted name, e.g. pinion.bearing_stiffness).
+gear_rig:
+  ros__parameters:
+    model: new                     # new (eqs. 2-26) | previous (eqs. 29-36) | torsional (eqs. 37-38)
+    pinion:
+      teeth: 20
+      base_radius: 0.0188          # m, R1
+      addendum_radius: 0.022       # m, A1
+      mass: 0.0784                 # kg, m1
+      inertia: 1.39e-5             # kg m^2, I1
+      eccentricity: 0.0            # m, eps1 (not given in the paper)
+      bearing_stiffness: 1.0e+6    # N/m, k1
+      radial_damping: 5.6          # N s/m, c1
+      torsional_damping: 0.1       # N m s, ct1
+    gear:
+      teeth: 30
+      base_radius: 0.0282          # m, R2
+      addendum_radius: 0.032       # m, A2
+      mass: 0.1765                 # kg, m2
+      inertia: 7.01e-5             # kg m^2, I2
+      eccentricity: 0.0            # m, eps2
+      bearing_stiffness: 1.0e+6    # N/m, k2
+      radial_damping: 8.4          # N s/m, c2
+      torsional_damping: 0.1       # N m s, ct2
+    mesh:
+      center_distance: 0.050       # m, d (section 4)
+      base_pitch: 0.0059           # m, p_b (section 4)
+      stiffness_one_pair: 0.75e+8  # N/m, k_l
+      stiffness_two_pair: 1.25e+8  # N/m, k_u
+      damping: 1.8                 # N s/m, c_m
+    load:
+      drive_torque: 45.0           # N m, M on the pinion (section 4)
+      max_torque: 200.0            # N m, commands beyond this are refused
+    sensor:
+      radius: 0.07                 # m, accelerometer 7 cm from the pinion centre
+    integrator:
+      dt: 1.0e-6                   # s (the paper: 1e-9 s)
+      beta: 0.25                   # average acceleration
+      gamma: 0.5
+      tolerance: 1.0e-10
+      max_iterations: 25
+    output:
+      sample_rate: 50000.0         # Hz
+    initial:
+      state: rest                  # rest (as in the paper) | steady
+    rig:
+      real_time_factor: 1.0
+      tick_rate: 100.0             # Hz
+      publish_rate: 100.0          # Hz
+      publish_clock: true

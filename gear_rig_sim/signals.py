@@ -1,0 +1,40 @@
+"""Output channels: names, units and order of one output sample (the DESIGN.md contract).
+
+A sample block is an array of shape ``(len(CHANNELS), n_samples)``: one row per channel, in
+this order, SI units and radians. The same order is the CSV header, the NPZ keys, the label of
+``~/signals`` dim[0] and the MCAP dataset columns.
+"""
+
+from __future__ import annotations
+
+#: Channel names, in order, with their units.
+CHANNEL_UNITS: dict[str, str] = {
+    "t": "s",
+    "x1": "m",
+    "y1": "m",
+    "theta1": "rad",
+    "x2": "m",
+    "y2": "m",
+    "theta2": "rad",
+    "dx1": "m/s",
+    "dy1": "m/s",
+    "dtheta1": "rad/s",
+    "dx2": "m/s",
+    "dy2": "m/s",
+    "dtheta2": "rad/s",
+    "accel_x": "m/s^2",
+    "accel_y": "m/s^2",
+    "accel_t": "m/s^2",
+    "accel_r": "m/s^2",
+    "pressure_angle": "rad",
+    "contact_ratio": "",
+    "mesh_deformation": "m",
+    "mesh_stiffness": "N/m",
+    "mesh_force": "N",
+}
+
+CHANNELS: tuple[str, ...] = tuple(CHANNEL_UNITS)
+N_CHANNELS = len(CHANNELS)
+
+#: Row index of each channel in a sample block.
+INDEX: dict[str, int] = {name: i for i, name in enumerate(CHANNELS)}

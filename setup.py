@@ -1,0 +1,46 @@
+"""Packaging for gear_rig_sim: installable by colcon (ament_python) and by plain pip."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "gear_rig_sim"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    description="Virtual spur gear test rig for ROS 2 (numba Newmark model, MCAP, Rerun)",
+    license="Apache-2.0",
+    python_requires=">=3.10",
+    packages=find_packages(exclude=["test", "test.*", "bench"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", glob("config/*.yaml")),
+        (f"share/{PACKAGE}/config/scenarios", glob("config/scenarios/*.yaml")),
+        (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
+    ],
+    package_data={PACKAGE: ["data/*.yaml"]},
+    include_package_data=True,
+    install_requires=[
+        "numpy>=1.24",
+        "numba>=0.59",
+        "PyYAML>=6",
+        "rosbags>=0.10",
+        "mcap>=1.2",
+        "mcap-ros2-support>=0.5",
+    ],
+    extras_require={
+        "dds": ["cyclonedds>=0.10.5"],
+        "viewer": ["rerun-sdk>=0.41"],
+        "plots": ["matplotlib>=3.7"],
+        "test": ["pytest>=8", "mypy>=1.10", "rclpy-intellisense>=1.2"],
+    },
+    zip_safe=True,
+    entry_points={
+        "console_scripts": [
+            "gear-rig-sim = gear_rig_sim.cli:main",
+            "gear_rig_node = gear_rig_sim.node:main",
+        ],
+    },
+)
