@@ -1,0 +1,140 @@
+"""The message builders: layouts, units, stamps, and a CDR round trip of each message."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from gear_rig_sim import messages as m
+from gear_rig_sim.signals import CHANNELS, INDEX, N_CHANNELS
+
+
+def _block(n: int = 7, t0: float = 0.25, period: float = 2e-5) -> np.ndarray:
+    rng = np.random.default_rng(3)
+    data = rng.normal(size=(N_CHANNELS, n))
+    data[0] = t0 + period * np.arange(n)
+    return data
+
+
+def _roundtrip(msg: object, msgtype: str) -> object:
+    raw = m.TYPESTORE.serialize_cdr(msg, msgtype)
+    return m.TYPESTORE.deserialize_cdr(raw, msgtype)
+
+
+def test_topic_table_matches_the_design() -> None:
+    names = {key: spec.name for key, spec in m.TOPICS.items()}
+    assert names == {
+        "signals": "~/signals",
+        "pressure_angle": "~/pressure_angle",
+        "contact_ratio": "~/contact_ratio",
+        "mesh_deformation": "~/mesh_deformation",
+        "accel": "~/accel",
+        "joint_states": "~/joint_states",
+        "clock": "/clock",
+        "diagnostics": "/diagnostics",
+        "torque_cmd": "~/torque_cmd",
+    }
+    assert all(spec.qos.reliable and not spec.qos.transient_local for spec in m.TOPICS.values())
+    assert [k for k, s in m.TOPICS.items() if s.incoming] == ["torque_cmd"]
+    assert {s.msgtype for s in m.TOPICS.values()} <= set(m.MESSAGE_TYPES)
+    for msgtype in m.MESSAGE_TYPES:
+        assert msgtype in m.TYPESTORE.types
+
+
+def test_signals_layout_is_channels_by_samples_row_major() -> None:
+    data = _block(5)
+    msg = m.signals_msg(data)
+    d0, d1 = msg.layout.dim
+    assert d0.label == ",".join(CHANNELS) and d0.label.split(",")[0] == "t"
+    assert (d0.size, d0.stride) == (N_CHANNELS, N_CHANNELS * 5)
+    assert (d1.label, d1.size, d1.stride) == ("samples", 5, 5)
+    assert msg.layout.data_offset == 0
+    np.testing.assert_array_equal(msg.data[:5], data[0])
+    np.testing.assert_array_equal(msg.data[5 * INDEX["dtheta1"] : 5 * INDEX["dtheta1"] + 5], data[INDEX["dtheta1"]])
+
+
+def test_signals_block_inverts_signals_msg_through_cdr() -> None:
+    data = _block(11)
+    back = _roundtrip(m.signals_msg(data), "std_msgs/msg/Float64MultiArray")
+    names, again = m.signals_block(back)
+    assert names == CHANNELS
+    np.testing.assert_array_equal(again, data)
+
+
+def test_signals_msg_rejects_a_wrong_shape() -> None:
+    with pytest.raises(ValueError, match="shape"):
+        m.signals_msg(np.zeros((3, 4)))
+
+
+@pytest.mark.parametrize(
+    ("t", "sec", "nanosec"),
+    [(0.0, 0, 0), (1.5, 1, 500_000_000), (2.00002, 2, 20_000), (3.9999999999, 4, 0)],
+)
+def test_time_msg_rounds_to_nanoseconds(t: float, sec: int, nanosec: int) -> None:
+    stamp = m.time_msg(t)
+    assert (stamp.sec, stamp.nanosec) == (sec, nanosec)
+    assert m.time_to_seconds(stamp) == pytest.approx(t, abs=1e-9)
+
+
+def test_quantity_messages_take_one_sample() -> None:
+    data = _block(4)
+    out = m.quantity_messages(data, 2, drive_torque=20.0, gear_radius=0.0282)
+    assert set(out) == {"pressure_angle", "contact_ratio", "mesh_deformation", "accel", "joint_states"}
+    assert out["pressure_angle"].data == data[INDEX["pressure_angle"], 2]
+    assert out["contact_ratio"].data == data[INDEX["contact_ratio"], 2]
+    assert out["mesh_deformation"].data == data[INDEX["mesh_deformation"], 2]
+    js = out["joint_states"]
+    assert js.name == ["pinion", "gear"]
+    assert m.time_to_seconds(js.header.stamp) == pytest.approx(data[0, 2], abs=1e-9)
+    np.testing.assert_array_equal(js.position, data[[INDEX["theta1"], INDEX["theta2"]], 2])
+    np.testing.assert_array_equal(js.velocity, data[[INDEX["dtheta1"], INDEX["dtheta2"]], 2])
+    assert js.effort[0] == 20.0
+    assert js.effort[1] == pytest.approx(-0.0282 * data[INDEX["mesh_force"], 2])
+    imu = out["accel"]
+    assert imu.header.frame_id == m.SENSOR_FRAME
+    assert imu.orientation_covariance[0] == -1.0
+    assert imu.linear_acceleration.x == data[INDEX["accel_r"], 2]
+    assert imu.linear_acceleration.y == data[INDEX["accel_t"], 2]
+    assert imu.angular_velocity.z == data[INDEX["dtheta1"], 2]
+    for key, msg in out.items():
+        _roundtrip(msg, m.TOPICS[key].msgtype)
+
+
+def test_diagnostics_values_round_trip_exactly() -> None:
+    values = {"lag": 0.00123456789, "overruns": 3, "backend": "dds", "ok": True, "none": math.nan}
+    msg = m.diagnostics_msg(12.5, m.WARN, "falling behind", values)
+    back = _roundtrip(msg, "diagnostic_msgs/msg/DiagnosticArray")
+    status = back.status[0]
+    assert status.level == m.WARN and status.hardware_id == m.HARDWARE_ID
+    parsed = m.diagnostic_values(back)
+    assert float(parsed["lag"]) == values["lag"]
+    assert parsed["overruns"] == "3" and parsed["ok"] == "true" and parsed["none"] == "nan"
+    assert m.time_to_seconds(back.header.stamp) == 12.5
+
+
+def test_clock_and_float64() -> None:
+    clock = _roundtrip(m.clock_msg(7.25), "rosgraph_msgs/msg/Clock")
+    assert m.time_to_seconds(clock.clock) == 7.25
+    assert _roundtrip(m.float64_msg(-3.5), "std_msgs/msg/Float64").data == -3.5
+
+
+class _Struct:
+    def __init__(self, **fields: object) -> None:
+        self.__dict__.update(fields)
+
+
+def test_from_fields_reads_any_struct_like_value() -> None:
+    stamp = _Struct(sec=3, nanosec=5)
+    status = _Struct(level=b"\x01", name="n", message="m", hardware_id="h", values=[_Struct(key="k", value="v")])
+    msg = m.from_fields(_Struct(header=_Struct(stamp=stamp, frame_id="f"), status=[status]), "diagnostic_msgs/msg/DiagnosticArray")
+    assert msg.status[0].level == 1 and msg.status[0].values[0].key == "k"
+    assert msg.header.stamp.nanosec == 5
+    imu = m.from_fields(m.imu_msg(1.0, 2.0, 3.0, 4.0), "sensor_msgs/msg/Imu")
+    assert isinstance(imu.orientation_covariance, np.ndarray) and imu.orientation_covariance[0] == -1.0
+
+
+def test_type_hashes_are_rihs01() -> None:
+    for msgtype in m.MESSAGE_TYPES:
+        assert m.type_hash(msgtype).startswith("RIHS01_") and len(m.type_hash(msgtype)) == 71
