@@ -1,0 +1,511 @@
+"""The real-time rig: the simulator paced to the wall clock, published through a transport.
+
+Every tick (``rig.tick_rate``, steady clock) the rig works out how many output samples the
+wall clock has made due (elapsed wall time x ``rig.real_time_factor`` / sample period, counted
+in whole samples, so the remainder carries over), advances the model by exactly that many in
+one :meth:`Simulator.advance` call, and publishes:
+
+- ``~/signals``: the whole block (every sample once: never skipped, never duplicated);
+- ``~/pressure_angle``, ``~/contact_ratio``, ``~/mesh_deformation``, ``~/accel``,
+  ``~/joint_states``: the samples that fall on the ``rig.publish_rate`` grid (per simulated
+  second, which is per wall second at real-time factor 1);
+- ``/clock`` (if ``rig.publish_clock``): the time of the newest sample;
+
+and hands the block to the sinks (recorder, viewer). ``/diagnostics`` goes out about once a
+second of wall time. If the CPU cannot keep up, a tick advances at most
+:data:`MAX_CATCHUP_TICKS` ticks' worth of samples, the rig falls behind and ``/diagnostics``
+says so (lag, overruns, WARN level).
+
+``~/torque_cmd`` (std_msgs/Float64, N m) sets the pinion drive torque from the next tick on;
+non-finite values and values beyond ``load.max_torque`` are refused with a warning and counted
+as dropped. The kernel releases the GIL; on the ``dds`` side commands are received by Cyclone's
+own threads while the kernel runs, on the ``rclpy`` side by the executor's second thread.
+
+SIGINT and SIGTERM stop the rig gracefully: the last (partial) block is published, the sinks
+are closed, the transport is shut down and the process exits with status 0.
+"""
+
+from __future__ import annotations
+
+import argparse
+import inspect
+import logging
+import math
+import signal
+import sys
+import threading
+import time
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from types import FrameType
+from typing import Any, Protocol
+
+from gear_rig_sim import messages as msgs
+from gear_rig_sim.errors import ConfigError, GearRigError
+from gear_rig_sim.messages import TOPICS
+from gear_rig_sim.params import Parameters, default_params, load_params
+from gear_rig_sim.simulator import SampleBlock, Simulator, samples_in
+from gear_rig_sim.transport.base import BACKEND_CHOICES, Publisher, Transport, make_transport, resolve_backend
+
+#: The most ticks' worth of samples one tick may compute when catching up.
+MAX_CATCHUP_TICKS = 10
+
+#: Wall-clock period of ``/diagnostics``, s.
+DIAGNOSTICS_PERIOD = 1.0
+
+#: Parameters that may change while the rig runs (through ROS parameters).
+LIVE_PARAMETERS = ("load.drive_torque", "rig.real_time_factor")
+
+
+class Sink(Protocol):
+    """Something that consumes the rig's sample blocks (the MCAP recorder, the Rerun viewer).
+
+    If the sink's ``write`` takes a ``torque`` keyword, it is given the drive torque (N m) in
+    force during the block. A sink may also define ``write_message(topic: TopicSpec, msg) -> None``: it is then given
+    every message the rig publishes (rosbags values, stamped with simulation time).
+    """
+
+    def write(self, block: SampleBlock) -> None:
+        """Consume one block of consecutive samples."""
+
+    def close(self) -> None:
+        """Finish (flush, finalize files); called once when the rig stops."""
+
+
+def _takes_torque(sink: Sink) -> bool:
+    try:
+        return "torque" in inspect.signature(sink.write).parameters
+    except (TypeError, ValueError):
+        return False
+
+
+SinkFactory = Callable[[Parameters], Sequence[Sink]]
+
+
+@dataclass
+class RigStats:
+    """Counters of the running rig (totals since the start)."""
+
+    ticks: int = 0
+    samples: int = 0  #: samples published
+    overruns: int = 0  #: ticks whose work took longer than the tick period
+    commands_accepted: int = 0
+    commands_dropped: int = 0
+    kernel_time: float = 0.0  #: s of wall time inside Simulator.advance
+    steps: int = 0  #: integrator steps taken
+    lag: float = 0.0  #: s (wall) the newest sample is behind its due time, at the last tick
+    command_latency: float = math.nan  #: s from receiving the last applied command to its block's publication
+    window: dict[str, float] = field(default_factory=dict)
+
+
+class Rig:
+    """The live rig on one transport.
+
+    Args:
+        params: validated parameters (``rig.*`` set the pacing).
+        transport: the middleware (:func:`gear_rig_sim.transport.make_transport`).
+        sinks: objects with ``write(block)`` and ``close()``.
+        simulator: an existing simulator (default: a new one from ``params``).
+    """
+
+    def __init__(
+        self,
+        params: Parameters,
+        transport: Transport,
+        sinks: Sequence[Sink] = (),
+        simulator: Simulator | None = None,
+    ) -> None:
+        self.params = params
+        self.transport = transport
+        self.sim = simulator if simulator is not None else Simulator(params)
+        self.sim.advance(0)  # compile (or load) the kernel before the clock starts
+        self.stats = RigStats()
+        self._sinks = list(sinks)
+        self._sinks_with_torque = [_takes_torque(sink) for sink in self._sinks]
+        self._log = transport.logger
+        self._period = params.sample_period
+        self._tick_period = 1.0 / params.rig.tick_rate
+        self._rtf = params.rig.real_time_factor
+        self._stride = max(1, round(params.output.sample_rate / params.rig.publish_rate))
+        # the per-quantity grid: sample indices that are multiples of the stride (as the recorder's)
+        self._next_quantity = -(-self.sim.sample_index // self._stride) * self._stride
+        self._limit: int | None = None
+        self._lock = threading.Lock()
+        self._pending_torque: tuple[float, float] | None = None  # (value, wall time received)
+        self._pending_rtf: float | None = None
+        self._stopping = threading.Event()
+        self._finished = False
+        self._anchor_wall = 0.0
+        self._anchor_unix = 0.0
+        self._anchor_index = self.sim.sample_index
+        self._window_start = (0.0, 0, 0.0, 0, 0.0, 0)
+        self._lag_max = 0.0
+        self._publishers: dict[str, Publisher] = {}
+        for key, spec in TOPICS.items():
+            if spec.incoming or (key == "clock" and not params.rig.publish_clock):
+                continue
+            self._publishers[key] = transport.create_publisher(spec)
+        transport.create_subscription(TOPICS["torque_cmd"], self._on_torque_cmd)
+        transport.on_parameter_change(self._on_parameters)
+
+    # --- inputs (any thread) ----------------------------------------------------------------
+    def _on_torque_cmd(self, msg: Any) -> None:
+        value = float(msg.data)
+        limit = self.params.load.max_torque
+        if not math.isfinite(value) or abs(value) > limit:
+            with self._lock:
+                self.stats.commands_dropped += 1
+            self._log.warning(
+                f"torque command {value!r} N m refused: it must be finite and within "
+                f"+/-{limit:g} N m (load.max_torque); the rig runs on"
+            )
+            return
+        with self._lock:
+            self._pending_torque = (value, self.transport.now())
+            self.stats.commands_accepted += 1
+
+    def _on_parameters(self, changes: dict[str, Any]) -> str | None:
+        fixed = sorted(set(changes) - set(LIVE_PARAMETERS))
+        if fixed:
+            return f"{', '.join(fixed)} cannot change while the rig runs (restart it); live: {', '.join(LIVE_PARAMETERS)}"
+        with self._lock:
+            if "load.drive_torque" in changes:
+                self._pending_torque = (float(changes["load.drive_torque"]), self.transport.now())
+            if "rig.real_time_factor" in changes:
+                self._pending_rtf = float(changes["rig.real_time_factor"])
+        return None
+
+    def request_stop(self) -> None:
+        """Stop at the next opportunity (safe from signal handlers and other threads)."""
+        self._stopping.set()
+        self.transport.request_stop()
+
+    # --- the loop -----------------------------------------------------------------------------
+    def run(self, duration: float | None = None) -> RigStats:
+        """Run until stopped (signal, :meth:`request_stop`) or ``duration`` simulated seconds."""
+        if duration is not None:
+            self._limit = self.sim.sample_index + samples_in(duration, self._period)
+        self._anchor(self.transport.now())
+        self._window_start = self._window_now()
+        self.transport.create_timer(self._tick_period, self.tick)
+        self.transport.create_timer(DIAGNOSTICS_PERIOD, self.publish_diagnostics)
+        self._log.info(
+            f"rig running on {self.transport.name}: {self.params.output.sample_rate:g} Hz output, "
+            f"{1.0 / self._tick_period:g} Hz ticks, real-time factor {self._rtf:g}"
+        )
+        try:
+            if not self._stopping.is_set():
+                self.transport.spin()
+        finally:
+            self.finish()
+        return self.stats
+
+    def _anchor(self, wall: float) -> None:
+        self._anchor_wall = wall
+        self._anchor_unix = time.time()
+        self._anchor_index = self.sim.sample_index
+
+    def _due(self, wall: float) -> int:
+        """Absolute index the next sample must reach so that every due sample exists."""
+        elapsed = max(wall - self._anchor_wall, 0.0)
+        due = self._anchor_index + math.floor(elapsed * self._rtf / self._period + 1e-9)
+        return due if self._limit is None else min(due, self._limit)
+
+    def _apply_inputs(self) -> float | None:
+        with self._lock:
+            torque, self._pending_torque = self._pending_torque, None
+            rtf, self._pending_rtf = self._pending_rtf, None
+        if rtf is not None and rtf != self._rtf:
+            self._rtf = rtf
+            self._anchor(self.transport.now())
+        if torque is None:
+            return None
+        try:
+            self.sim.set_torque(torque[0])
+        except ConfigError as exc:
+            with self._lock:
+                self.stats.commands_dropped += 1
+            self._log.warning(f"torque command refused: {exc}")
+            return None
+        return torque[1]
+
+    def tick(self, final: bool = False) -> None:
+        """Advance to the wall clock and publish (the tick timer's callback)."""
+        if self._finished:
+            return
+        start = self.transport.now()
+        received = self._apply_inputs()
+        cap = max(1, round(MAX_CATCHUP_TICKS * self._tick_period * self._rtf / self._period))
+        n = min(self._due(start) - self.sim.sample_index, cap)
+        if n > 0:
+            first = self.sim.sample_index
+            torque = self.sim.torque
+            k0 = time.perf_counter()
+            block = self.sim.advance(n)
+            kernel = time.perf_counter() - k0
+            self._publish_block(block, first, torque)
+            st = self.stats
+            st.kernel_time += kernel
+            st.steps += n * self.params.decimation
+            st.samples += n
+            if received is not None:
+                st.command_latency = self.transport.now() - received
+        end = self.transport.now()
+        self.stats.ticks += 1
+        if end - start > self._tick_period:
+            self.stats.overruns += 1
+        made = self.sim.sample_index - self._anchor_index
+        self.stats.lag = max((end - self._anchor_wall) - made * self._period / self._rtf, 0.0)
+        self._lag_max = max(self._lag_max, self.stats.lag)
+        if self._limit is not None and self.sim.sample_index >= self._limit and not final:
+            self.request_stop()
+
+    def _publish(self, key: str, msg: Any) -> None:
+        self._publishers[key].publish(msg)
+        for sink in self._sinks:
+            write_message = getattr(sink, "write_message", None)
+            if write_message is not None:
+                write_message(TOPICS[key], msg)
+
+    def _publish_block(self, block: SampleBlock, first: int, torque: float) -> None:
+        self._publish("signals", msgs.signals_msg(block.data))
+        n = len(block)
+        gear_radius = self.params.gear.base_radius
+        while self._next_quantity < first + n:
+            column = self._next_quantity - first
+            for key, msg in msgs.quantity_messages(block.data, column, torque, gear_radius).items():
+                self._publish(key, msg)
+            self._next_quantity += self._stride
+        if "clock" in self._publishers:
+            self._publish("clock", msgs.clock_msg(float(block.t[-1])))
+        for sink, with_torque in zip(self._sinks, self._sinks_with_torque):
+            if with_torque:
+                sink.write(block, torque=torque)  # type: ignore[call-arg]
+            else:
+                sink.write(block)
+
+    # --- diagnostics --------------------------------------------------------------------------
+    def _window_now(self) -> tuple[float, int, float, int, float, int]:
+        st = self.stats
+        return (self.transport.now(), self.sim.sample_index, st.kernel_time, st.steps, time.process_time(), st.overruns)
+
+    def diagnostic_values(self) -> dict[str, Any]:
+        """The figures ``/diagnostics`` reports (window: since the previous report)."""
+        wall0, index0, kernel0, steps0, cpu0, overruns0 = self._window_start
+        wall1, index1, kernel1, steps1, cpu1, overruns1 = now = self._window_now()
+        self._window_start = now
+        span = max(wall1 - wall0, 1e-9)
+        steps = steps1 - steps0
+        st = self.stats
+        with self._lock:
+            accepted, dropped = st.commands_accepted, st.commands_dropped
+        lag_max, self._lag_max = self._lag_max, st.lag
+        values: dict[str, Any] = {
+            "real_time_factor": (index1 - index0) * self._period / span,
+            "real_time_factor_target": self._rtf,
+            "lag": st.lag,
+            "lag_max": lag_max,
+            "kernel_time_per_step": (kernel1 - kernel0) / steps if steps else math.nan,
+            "kernel_share": (kernel1 - kernel0) / span,
+            "cpu_share": (cpu1 - cpu0) / span,
+            "overruns": st.overruns,
+            "overruns_window": overruns1 - overruns0,
+            "dropped_commands": dropped,
+            "accepted_commands": accepted,
+            "command_latency": st.command_latency,
+            "drive_torque": self.sim.torque,
+            "sim_time": self.sim.time,
+            "samples": st.samples,
+            "ticks": st.ticks,
+            "sample_rate": self.params.output.sample_rate,
+            "tick_rate": 1.0 / self._tick_period,
+            "anchor_unix_time": self._anchor_unix,
+            "anchor_sim_time": self._anchor_index * self._period,
+            "backend": self.transport.name,
+        }
+        st.window = {k: v for k, v in values.items() if isinstance(v, float)}
+        return values
+
+    def publish_diagnostics(self) -> None:
+        """Publish ``/diagnostics`` (the diagnostics timer's callback)."""
+        values = self.diagnostic_values()
+        behind = values["lag"] > 2.0 * self._tick_period or values["overruns_window"] > 0
+        level = msgs.WARN if behind else msgs.OK
+        message = (
+            f"falling behind: lag {values['lag'] * 1e3:.1f} ms, {values['overruns_window']} overruns"
+            if behind
+            else "running in real time"
+        )
+        t = self.sim.time - self._period
+        self._publish("diagnostics", msgs.diagnostics_msg(max(t, 0.0), level, message, values))
+
+    # --- stopping -----------------------------------------------------------------------------
+    def finish(self) -> None:
+        """Publish the last block and the last diagnostics, close the sinks and the transport."""
+        if self._finished:
+            return
+        try:
+            self.tick(final=True)
+            self.publish_diagnostics()
+        except GearRigError as exc:
+            self._log.warning(f"last block not published: {exc}")
+        finally:
+            self._finished = True
+            for sink in self._sinks:
+                try:
+                    sink.close()
+                except Exception as exc:  # one failing sink must not keep the others open
+                    self._log.warning(f"closing {type(sink).__name__} failed: {exc}")
+            self.transport.shutdown()
+        self._log.info(
+            f"rig stopped at t = {self.sim.time:.6f} s after {self.stats.samples} samples, "
+            f"{self.stats.overruns} overruns, {self.stats.commands_dropped} dropped commands"
+        )
+
+
+@contextmanager
+def stop_on_signals(rig: Rig) -> Iterator[None]:
+    """SIGINT and SIGTERM stop ``rig`` gracefully (main thread only; restored afterwards)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum: int, frame: FrameType | None) -> None:
+        rig.request_stop()
+
+    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)
+
+
+def run_rig(
+    params: Parameters,
+    backend: str = "auto",
+    duration: float | None = None,
+    sinks: Sequence[Sink] = (),
+    ros_args: Sequence[str] | None = None,
+    transport_options: dict[str, Any] | None = None,
+    sink_factory: SinkFactory | None = None,
+) -> RigStats:
+    """Run the live rig until SIGINT/SIGTERM or ``duration`` simulated seconds.
+
+    Args:
+        params: the parameters (config file and ``--set`` already applied).
+        backend: ``auto`` (rclpy when it imports, else dds), ``rclpy`` or ``dds``.
+        duration: stop after this many simulated seconds (``None``: run until a signal).
+        sinks: recorder/viewer sinks (opened), closed when the rig stops.
+        sink_factory: makes more sinks from the final parameters (on the rclpy side ROS
+            parameter overrides may change them), e.g. :func:`make_sinks`.
+        ros_args: ``--ros-args ...`` for rclpy (ignored on the dds side).
+        transport_options: extra keyword arguments of the transport class.
+
+    Raises:
+        ConfigError: bad parameters (including ROS parameter overrides).
+        TransportError: the middleware cannot be used.
+    """
+    name = resolve_backend(backend)
+    options = dict(transport_options or {})
+    if name == "rclpy":
+        options.setdefault("args", ["gear_rig_node", *(ros_args or ())])
+        options.setdefault("defaults", params)
+    transport = make_transport(name, options=options)
+    every = list(sinks)
+    try:
+        params = transport.parameters(params)
+        if sink_factory is not None:
+            every.extend(sink_factory(params))
+        rig = Rig(params, transport, every)
+    except BaseException:
+        for sink in every:
+            sink.close()
+        transport.shutdown()
+        raise
+    with stop_on_signals(rig):
+        return rig.run(duration)
+
+
+def make_sinks(record: str | None = None, rerun: str | None = None, config: str | None = None) -> SinkFactory:
+    """A sink factory for ``--record FILE.mcap`` (MCAP recorder) and ``--rerun MODE`` (viewer)."""
+
+    def build(params: Parameters) -> list[Sink]:
+        made: list[Sink] = []
+        try:
+            if record:
+                from gear_rig_sim.recorder import BlockRecorder
+
+                recorder = BlockRecorder(record, params, config_path=config)
+                recorder.open()
+                made.append(recorder)
+            if rerun:
+                from gear_rig_sim.viewer import RerunSink
+
+                made.append(RerunSink(params, rerun))
+        except BaseException:
+            for sink in made:
+                sink.close()
+            raise
+        return made
+
+    return build
+
+
+def _split_ros_args(argv: Sequence[str]) -> tuple[list[str], list[str]]:
+    args = list(argv)
+    if "--ros-args" in args:
+        i = args.index("--ros-args")
+        return args[:i], args[i:]
+    return args, []
+
+
+def build_parser(prog: str = "gear_rig_node", default_backend: str = "rclpy") -> argparse.ArgumentParser:
+    """Options of the node's command line (``gear_rig_node``, ``python -m gear_rig_sim.node``)."""
+    parser = argparse.ArgumentParser(
+        prog=prog,
+        description="The real-time gear rig: the Newmark gear model paced to the wall clock, on ROS 2 topics.",
+        epilog="Arguments from --ros-args on go to rclpy (params file, remapping).",
+    )
+    parser.add_argument("--backend", choices=BACKEND_CHOICES, default=default_backend, help="middleware (default: %(default)s)")
+    parser.add_argument("--config", metavar="FILE", help="parameter file (YAML, plain or ros__parameters)")
+    parser.add_argument("--set", dest="overrides", metavar="KEY=VALUE", action="append", default=[], help="override one parameter (repeatable)")
+    parser.add_argument("--duration", type=float, metavar="S", help="stop after S simulated seconds (default: run until SIGINT/SIGTERM)")
+    parser.add_argument("--record", metavar="FILE.mcap", help="record the topics to an MCAP file")
+    parser.add_argument("--rerun", metavar="MODE", help="live view in Rerun: spawn, save:FILE.rrd, connect[:URL]")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``gear_rig_node``: the rig on rclpy (``--backend dds`` for machines without ROS 2)."""
+    own, ros_args = _split_ros_args(sys.argv[1:] if argv is None else argv)
+    args = build_parser().parse_args(own)
+    if not logging.getLogger().handlers:
+        logging.basicConfig(level=logging.INFO, format="[%(levelname)s] [%(created).3f] [%(name)s]: %(message)s")
+    try:
+        params = load_params(args.config, args.overrides) if (args.config or args.overrides) else default_params()
+        factory = make_sinks(args.record, args.rerun, args.config) if (args.record or args.rerun) else None
+        run_rig(params, args.backend, args.duration, ros_args=ros_args, sink_factory=factory)
+    except GearRigError as exc:
+        print(f"gear_rig_node: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+__all__ = [
+    "LIVE_PARAMETERS",
+    "MAX_CATCHUP_TICKS",
+    "Rig",
+    "RigStats",
+    "Sink",
+    "SinkFactory",
+    "build_parser",
+    "main",
+    "make_sinks",
+    "run_rig",
+    "stop_on_signals",
+]
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,55 @@
+"""Launch the gear rig node (rclpy side) with its parameter file, optional recording and viewer.
+
+    ros2 launch gear_rig_sim gear_rig.launch.py
+    ros2 launch gear_rig_sim gear_rig.launch.py params_file:=/path/to/gear_rig.yaml \
+        record:=/tmp/run.mcap rerun:=spawn
+
+Arguments:
+    params_file  a ROS 2 params file (default: the packaged config/gear_rig.yaml, paper Table 1)
+    record       an MCAP file to record the rig's topics to ('' = no recording)
+    rerun        Rerun viewer mode: spawn, save:FILE.rrd, connect[:URL] ('' = no viewer)
+    namespace    the node's namespace (default: none)
+"""
+
+import os
+
+from ament_index_python.packages import get_package_share_directory
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument, OpaqueFunction
+from launch.substitutions import LaunchConfiguration
+from launch_ros.actions import Node
+
+
+def _node(context, *args, **kwargs):
+    """The node, with --record/--rerun only when their arguments are set."""
+    extra = []
+    record = LaunchConfiguration("record").perform(context)
+    rerun = LaunchConfiguration("rerun").perform(context)
+    if record:
+        extra += ["--record", record]
+    if rerun:
+        extra += ["--rerun", rerun]
+    params_file = LaunchConfiguration("params_file").perform(context)
+    return [
+        Node(
+            package="gear_rig_sim",
+            executable="gear_rig_node",
+            name="gear_rig",
+            namespace=LaunchConfiguration("namespace"),
+            parameters=[params_file],
+            arguments=extra,
+            output="screen",
+            emulate_tty=True,
+        )
+    ]
+
+
+def generate_launch_description():
+    default_params = os.path.join(get_package_share_directory("gear_rig_sim"), "config", "gear_rig.yaml")
+    return LaunchDescription([
+        DeclareLaunchArgument("params_file", default_value=default_params, description="ROS 2 params file"),
+        DeclareLaunchArgument("record", default_value="", description="MCAP file to record to ('' = off)"),
+        DeclareLaunchArgument("rerun", default_value="", description="Rerun mode: spawn | save:FILE.rrd | connect[:URL]"),
+        DeclareLaunchArgument("namespace", default_value="", description="node namespace"),
+        OpaqueFunction(function=_node),
+    ])
