@@ -84,6 +84,15 @@ def test_dds_bytes_equal_rosbags_cdr(msgtype: str) -> None:
 
 
 @pytest.mark.parametrize("msgtype", m.MESSAGE_TYPES)
+def test_published_bytes_equal_the_idl_structs(msgtype: str) -> None:
+    for value in _samples()[msgtype]:
+        idl = dds.to_idl(value, msgtype).serialize()
+        assert dds.encode(value, msgtype) == idl.ljust((len(idl) + 3) & ~3, b"\0")  # DataWriter.write pads
+        back = dds.decode(dds.encode(value, msgtype), msgtype)
+        assert bytes(TYPESTORE.serialize_cdr(back, msgtype)) == bytes(TYPESTORE.serialize_cdr(value, msgtype))
+
+
+@pytest.mark.parametrize("msgtype", m.MESSAGE_TYPES)
 def test_dds_decodes_rosbags_cdr(msgtype: str) -> None:
     for value in _samples()[msgtype]:
         raw = bytes(TYPESTORE.serialize_cdr(value, msgtype))
@@ -251,3 +260,31 @@ def test_a_second_domain_config_in_one_process_is_refused(pair: tuple[dds.DdsTra
     with pytest.raises(dds.TransportError, match="another configuration"):
         dds.DdsTransport("other", ros_domain_id=DOMAIN, config=loopback_config("different"))
     assert isinstance(pair[0].participant, DomainParticipant)
+
+
+def test_fast_path_interoperates_with_cyclonedds_own_serializer(pair: tuple[dds.DdsTransport, dds.DdsTransport]) -> None:
+    """Our writer -> a plain cyclonedds reader of the IDL struct, and the reverse."""
+    from cyclonedds.pub import DataWriter
+    from cyclonedds.sub import DataReader
+    from cyclonedds.topic import Topic
+
+    rig, client = pair
+    spec = TOPICS["joint_states"]
+    topic = Topic(client.participant, "rt/gear_rig/joint_states", dds.JointState)
+    qos = dds.endpoint_qos(spec.qos, spec.msgtype)
+    plain_reader = DataReader(client.participant, topic, qos=qos)
+    plain_writer = DataWriter(client.participant, topic, qos=qos)
+    ours: list[object] = []
+    rig.create_subscription(spec, ours.append)
+    pub = rig.create_publisher(spec)
+    value = m.joint_state_msg(1.5, (1.0, -2.0), (3.0, -4.0), (20.0, -1.0))
+    deadline = time.monotonic() + 5.0
+    plain: list[object] = []
+    while (not plain or not ours) and time.monotonic() < deadline:
+        pub.publish(value)
+        plain_writer.write(dds.to_idl(value, spec.msgtype))
+        time.sleep(0.05)
+        plain.extend(plain_reader.take(N=10))
+        rig.spin_once(0.0)
+    assert plain and list(plain[0].velocity) == [3.0, -4.0]  # type: ignore[attr-defined]
+    assert ours and list(ours[0].effort) == [20.0, -1.0]  # type: ignore[attr-defined]

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 from typing import Any, Optional
 
 import numpy as np
+from cyclonedds._clayer import ddspy_take, ddspy_write
 from cyclonedds.core import DDSException, GuardCondition, InstanceState, ReadCondition, SampleState, ViewState, WaitSet
 from cyclonedds.domain import Domain, DomainParticipant
 from cyclonedds.idl import IdlStruct
@@ -269,6 +270,21 @@ def from_idl(obj: Any, msgtype: str) -> Any:
     return from_fields(obj, msgtype)
 
 
+def encode(msg: Any, msgtype: str) -> bytes:
+    """The sample bytes the DDS writer sends: CDR of ``msg``, padded to 4 bytes as cyclonedds pads.
+
+    rosbags' serializer writes numpy arrays with one copy; the wire tests check that its bytes
+    equal those of the IDL struct (:func:`to_idl`) for every type, so either may produce them.
+    """
+    data = bytes(TYPESTORE.serialize_cdr(msg, msgtype))
+    return data.ljust((len(data) + 3) & ~3, b"\0")
+
+
+def decode(data: bytes, msgtype: str) -> Any:
+    """A received sample's bytes as the rosbags value (numeric sequences as numpy arrays)."""
+    return TYPESTORE.deserialize_cdr(data, msgtype)
+
+
 # --- QoS ---------------------------------------------------------------------------------------
 
 
@@ -342,11 +358,12 @@ class DdsPublisherHandle:
         self.failures = 0  #: writes the middleware refused (logged)
 
     def publish(self, msg: Any) -> None:
-        """Convert and write one message."""
-        try:
-            self._writer.write(to_idl(msg, self._msgtype))
-        except DDSException as exc:
+        """Serialize and write one message (what ``DataWriter.write`` does, minus its slow
+        per-element serializer for long arrays)."""
+        ret = ddspy_write(self._writer._ref, encode(msg, self._msgtype))
+        if ret < 0:
             self.failures += 1
+            exc = DDSException(ret, "write")
             self._logger.warning(f"DDS write on {self._writer.topic.name} failed: {exc}")
 
 
@@ -512,14 +529,17 @@ class DdsTransport:
         self._timers = [t for t in self._timers if not t.cancelled]
 
     def _take_all(self) -> None:
+        mask = SampleState.Any | ViewState.Any | InstanceState.Any
         for sub in self._subscriptions:
             while True:
-                samples = sub.reader.take(N=64)
+                samples = ddspy_take(sub.reader._ref, mask, 64)  # (bytes, info) pairs, as DataReader.take
+                if isinstance(samples, int):
+                    raise TransportError(f"DDS take on {sub.reader.topic.name} failed: {DDSException(samples, 'take')}")
                 if not samples:
                     break
-                for sample in samples:
-                    if sample.sample_info.valid_data:
-                        sub.callback(from_idl(sample, sub.msgtype))
+                for data, info in samples:
+                    if info.valid_data:
+                        sub.callback(decode(data, sub.msgtype))
 
     def spin_once(self, timeout: float) -> None:
         """Run due timers and received messages, waiting up to ``timeout`` s for work."""
@@ -572,6 +592,8 @@ __all__ = [
     "DdsTransport",
     "dds_topic_name",
     "dds_type_name",
+    "decode",
+    "encode",
     "endpoint_qos",
     "from_idl",
     "to_idl",
