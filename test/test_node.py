@@ -1,0 +1,335 @@
+"""The rig: pacing, commands, publishing and stopping.
+
+First in-process against a fake transport with a hand-driven clock (exact sample counts),
+then across real processes on loopback: a rig process on the ``dds`` side (the real simulator)
+and this test process as a separate ROS node that watches it and sends commands.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from gear_rig_sim import messages as m
+from gear_rig_sim.messages import TopicSpec
+from gear_rig_sim.node import MAX_CATCHUP_TICKS, Rig, build_parser
+from gear_rig_sim.params import Parameters, load_params
+from gear_rig_sim.signals import INDEX
+
+RATE = 50_000.0
+
+
+class FakeTimer:
+    def __init__(self) -> None:
+        self.cancelled = False
+
+    def cancel(self) -> None:
+        self.cancelled = True
+
+
+class FakePublisher:
+    def __init__(self, log: list[tuple[str, Any]], name: str) -> None:
+        self.log, self.name = log, name
+
+    def publish(self, msg: Any) -> None:
+        self.log.append((self.name, msg))
+
+
+class FakeTransport:
+    """A transport whose clock the test sets; records what is published."""
+
+    name = "fake"
+
+    def __init__(self) -> None:
+        self.time = 100.0
+        self.published: list[tuple[str, Any]] = []
+        self.subscriptions: dict[str, Callable[[Any], None]] = {}
+        self.timers: list[tuple[float, Callable[[], None]]] = []
+        self.stop_requested = False
+        self.shut = 0
+        self.handler: Any = None
+        self.logger = logging.getLogger("fake_rig")
+
+    def create_publisher(self, topic: TopicSpec) -> FakePublisher:
+        return FakePublisher(self.published, topic.name)
+
+    def create_subscription(self, topic: TopicSpec, callback: Callable[[Any], None]) -> None:
+        self.subscriptions[topic.name] = callback
+
+    def create_timer(self, period: float, callback: Callable[[], None]) -> FakeTimer:
+        self.timers.append((period, callback))
+        return FakeTimer()
+
+    def now(self) -> float:
+        return self.time
+
+    def spin(self) -> None:
+        pass
+
+    def request_stop(self) -> None:
+        self.stop_requested = True
+
+    def shutdown(self) -> None:
+        self.shut += 1
+
+    def parameters(self, defaults: Parameters) -> Parameters:
+        return defaults
+
+    def on_parameter_change(self, handler: Any) -> None:
+        self.handler = handler
+
+    def of(self, name: str) -> list[Any]:
+        return [msg for topic, msg in self.published if topic == name]
+
+
+class RecordingSink:
+    def __init__(self) -> None:
+        self.blocks: list[np.ndarray] = []
+        self.torques: list[float] = []
+        self.closed = 0
+
+    def write(self, block: Any, torque: float | None = None) -> None:
+        self.blocks.append(block.data.copy())
+        self.torques.append(float("nan") if torque is None else torque)
+
+    def close(self) -> None:
+        self.closed += 1
+
+
+def _rig(**overrides: Any) -> tuple[Rig, FakeTransport, RecordingSink]:
+    params = load_params(overrides={"initial.state": "steady", **overrides})
+    transport = FakeTransport()
+    sink = RecordingSink()
+    rig = Rig(params, transport, [sink])
+    rig._anchor(transport.time)  # what run() does before spinning
+    return rig, transport, sink
+
+
+def _times(transport: FakeTransport) -> np.ndarray:
+    return np.concatenate([m.signals_block(msg)[1][0] for msg in transport.of("~/signals")])
+
+
+def test_each_tick_emits_the_samples_the_wall_clock_made_due() -> None:
+    rig, transport, sink = _rig()
+    walls = [0.0101, 0.0203, 0.0299, 0.0400, 0.05555]
+    for wall in walls:
+        transport.time = 100.0 + wall
+        rig.tick()
+    counts = [m.signals_block(msg)[1].shape[1] for msg in transport.of("~/signals")]
+    expected = np.diff([0, *[math.floor(w * RATE + 1e-9) for w in walls]])
+    assert counts == list(expected)
+    t = _times(transport)
+    np.testing.assert_allclose(np.diff(t), 1.0 / RATE, rtol=1e-9)
+    assert t[0] == 0.0 and len(t) == math.floor(walls[-1] * RATE + 1e-9)
+    clocks = [m.time_to_seconds(c.clock) for c in transport.of("/clock")]
+    assert clocks == pytest.approx([m.signals_block(s)[1][0, -1] for s in transport.of("~/signals")], abs=1e-9)
+    assert len(sink.blocks) == len(walls) and sink.torques[0] == 45.0
+
+
+def test_real_time_factor_scales_simulated_time() -> None:
+    rig, transport, _ = _rig(**{"rig.real_time_factor": 0.5})
+    transport.time += 0.1
+    rig.tick()
+    assert len(_times(transport)) == round(0.05 * RATE)
+
+
+def test_catching_up_is_capped_and_reported_as_lag() -> None:
+    rig, transport, _ = _rig()
+    transport.time += 1.0
+    rig.tick()
+    cap = MAX_CATCHUP_TICKS * round(RATE / 100.0)
+    assert len(_times(transport)) == cap
+    assert rig.stats.lag == pytest.approx(1.0 - cap / RATE)
+    values = rig.diagnostic_values()
+    assert values["lag"] == pytest.approx(rig.stats.lag)
+    rig.publish_diagnostics()
+    status = transport.of("/diagnostics")[-1].status[0]
+    assert status.level == m.WARN and "behind" in status.message
+
+
+def test_per_quantity_topics_follow_the_publish_rate_grid() -> None:
+    rig, transport, _ = _rig(**{"rig.publish_rate": 1000.0})
+    transport.time += 0.0105
+    rig.tick()
+    stamps = [m.time_to_seconds(js.header.stamp) for js in transport.of("~/joint_states")]
+    assert stamps == pytest.approx([k * 1e-3 for k in range(11)], abs=1e-9)
+    for name in ("~/pressure_angle", "~/contact_ratio", "~/mesh_deformation", "~/accel"):
+        assert len(transport.of(name)) == 11
+    js = transport.of("~/joint_states")[0]
+    assert js.effort[0] == 45.0
+
+
+def test_commands_are_checked_applied_next_tick_and_counted() -> None:
+    rig, transport, sink = _rig()
+    command = transport.subscriptions["~/torque_cmd"]
+    for bad in (float("nan"), float("inf"), 250.0, -201.0):
+        command(m.float64_msg(bad))
+    assert rig.stats.commands_dropped == 4 and rig.sim.torque == 45.0
+    command(m.float64_msg(20.0))
+    assert rig.sim.torque == 45.0  # not before the next tick
+    transport.time += 0.01
+    rig.tick()
+    assert rig.sim.torque == 20.0 and rig.stats.commands_accepted == 1
+    assert transport.of("~/joint_states")[-1].effort[0] == 20.0 and sink.torques[-1] == 20.0
+    values = rig.diagnostic_values()
+    assert values["dropped_commands"] == 4 and values["accepted_commands"] == 1
+
+
+def test_parameter_changes_only_for_live_parameters() -> None:
+    rig, transport, _ = _rig()
+    assert "cannot change" in transport.handler({"pinion.mass": 1.0})
+    assert transport.handler({"load.drive_torque": 30.0, "rig.real_time_factor": 2.0}) is None
+    transport.time += 0.01
+    rig.tick()
+    assert rig.sim.torque == 30.0 and rig._rtf == 2.0
+
+
+def test_duration_gives_exactly_that_many_samples_and_finish_closes_once() -> None:
+    rig, transport, sink = _rig()
+    rig._limit = rig.sim.sample_index + 700
+    for _ in range(5):
+        transport.time += 0.01
+        rig.tick()
+    assert len(_times(transport)) == 700 and transport.stop_requested
+    rig.finish()
+    rig.finish()
+    assert sink.closed == 1 and transport.shut == 1
+    assert transport.of("/diagnostics")
+
+
+def test_parser_has_the_run_options() -> None:
+    args = build_parser().parse_args(["--backend", "dds", "--set", "a=1", "--set", "b=2", "--duration", "3"])
+    assert (args.backend, args.overrides, args.duration) == ("dds", ["a=1", "b=2"], 3.0)
+
+
+def test_launch_file_compiles_and_declares_its_arguments() -> None:
+    path = Path(__file__).resolve().parents[1] / "launch" / "gear_rig.launch.py"
+    source = path.read_text(encoding="utf-8")
+    compile(source, str(path), "exec")
+    for argument in ("params_file", "record", "rerun", "namespace"):
+        assert f'DeclareLaunchArgument("{argument}"' in source
+    assert 'executable="gear_rig_node"' in source
+
+
+# --- across processes --------------------------------------------------------------------------
+
+pytest.importorskip("cyclonedds", reason="the cross-process tests use the dds side")
+
+from rig_helpers import Client, start_rig, stop_rig, unique_domain  # noqa: E402
+
+STEADY_20 = 20.0 / (0.1 + 0.1 * (0.0188 / 0.0282) ** 2)  # 138.46 rad/s
+
+
+@pytest.fixture(scope="module")
+def session(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
+    """One rig process watched for 10 s, with a NaN and a 20 N m command; then SIGTERM."""
+    domain, tag = unique_domain()
+    log = tmp_path_factory.mktemp("rig") / "rig.log"
+    proc = start_rig(domain, tag, ["--set", "initial.state=steady", "--duration", "40"], log)
+    client = Client(domain, tag)
+    try:
+        started = client.wait_for(lambda r: len(r.clock) >= 5 and len(r.signals) >= 5, 90.0)
+        assert started, f"no data from the rig: {log.read_text(errors='replace')}"
+        t0 = time.time()
+        events: dict[str, float] = {}
+        while time.time() - t0 < 10.0:
+            elapsed = time.time() - t0
+            if elapsed > 3.0 and "nan" not in events:
+                events["nan"] = client.send_torque(float("nan"))
+            if elapsed > 5.0 and "cmd" not in events:
+                events["cmd"] = client.send_torque(20.0)
+            time.sleep(0.05)
+        with client.lock:
+            before_stop = len(client.received.signals)
+        events["term"] = time.time()
+        status = stop_rig(proc)
+        client.wait_for(lambda r: False, 1.0)  # let the last messages arrive
+        with client.lock:
+            received = client.received
+        return {"received": received, "events": events, "status": status, "before_stop": before_stop, "log": log}
+    finally:
+        client.close()
+        if proc.poll() is None:
+            stop_rig(proc, 2.0)
+
+
+def _signals(session: dict[str, Any]) -> np.ndarray:
+    return np.concatenate([block for _, block in session["received"].signals], axis=1)
+
+
+def test_signals_arrive_without_gaps(session: dict[str, Any]) -> None:
+    data = _signals(session)
+    t = data[INDEX["t"]]
+    assert t[-1] - t[0] > 9.0
+    steps = np.diff(t)
+    np.testing.assert_allclose(steps, 1.0 / RATE, rtol=1e-6, atol=1e-12)
+
+
+def test_clock_is_monotonic_and_joint_states_flow(session: dict[str, Any]) -> None:
+    clock = np.array([c for _, c in session["received"].clock])
+    assert len(clock) > 500 and np.all(np.diff(clock) > 0)
+    states = session["received"].joint_states
+    assert len(states) > 500
+    assert list(states[-1][1].name) == ["pinion", "gear"]
+
+
+def test_a_nan_command_is_refused_and_the_rig_runs_on(session: dict[str, Any]) -> None:
+    received = session["received"]
+    after = [d for t, d in received.diagnostics if t > session["events"]["nan"] + 0.2]
+    assert after and int(after[-1]["dropped_commands"]) == 1
+    late = [block for t, block in received.signals if t > session["events"]["nan"] + 1.0]
+    assert len(late) > 50
+    assert "refused" in session["log"].read_text(errors="replace")
+
+
+def test_the_speed_settles_at_the_commanded_torque(session: dict[str, Any]) -> None:
+    received = session["received"]
+    before = [js for t, js in received.joint_states if t < session["events"]["cmd"]]
+    assert before[-1].velocity[0] == pytest.approx(45.0 / 20.0 * STEADY_20, rel=0.05)  # started steady
+    blocks = [block for t, block in received.signals if session["events"]["cmd"] + 1.0 < t < session["events"]["term"]]
+    speed = np.concatenate([b[INDEX["dtheta1"]] for b in blocks])
+    assert speed.mean() == pytest.approx(STEADY_20, rel=0.01)
+    after = [js for t, js in received.joint_states if session["events"]["cmd"] + 1.0 < t < session["events"]["term"]]
+    assert after[-1].effort[0] == 20.0
+
+
+def test_sim_time_tracks_the_wall_clock(session: dict[str, Any]) -> None:
+    clock = np.array(session["received"].clock)
+    window = clock[clock[:, 0] < session["events"]["term"]]
+    window = window[window[:, 0] > window[-1, 0] - 10.0]
+    wall, sim = window[:, 0], window[:, 1]
+    assert wall[-1] - wall[0] > 9.0
+    slope = np.polyfit(wall - wall[0], sim - sim[0], 1)[0]
+    assert slope == pytest.approx(1.0, rel=0.05)
+    assert (sim[-1] - sim[0]) / (wall[-1] - wall[0]) == pytest.approx(1.0, rel=0.05)
+
+
+def test_reported_lag_agrees_with_the_clients(session: dict[str, Any]) -> None:
+    received = session["received"]
+    diags = [d for t, d in received.diagnostics if t < session["events"]["term"]]
+    anchor_unix = float(diags[-1]["anchor_unix_time"])
+    anchor_sim = float(diags[-1]["anchor_sim_time"])
+    period = 1.0 / RATE
+    measured = np.array([
+        (wall - anchor_unix) - (sim + period - anchor_sim)
+        for wall, sim in received.clock
+        if wall < session["events"]["term"]
+    ])
+    reported = np.array([float(d["lag"]) for d in diags])
+    assert np.median(measured) == pytest.approx(np.median(reported), abs=0.05)
+    assert np.median(measured) >= np.median(reported) - 0.005  # delivery can only add to it
+    assert float(diags[-1]["real_time_factor"]) == pytest.approx(1.0, rel=0.1)
+
+
+def test_sigterm_publishes_the_last_block_and_exits_zero(session: dict[str, Any]) -> None:
+    assert session["status"] == 0, session["log"].read_text(errors="replace")
+    assert len(session["received"].signals) > session["before_stop"]
+    text = session["log"].read_text(errors="replace")
+    assert "rig stopped" in text
