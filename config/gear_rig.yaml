@@ -39,7 +39,7 @@ gear_rig:
       dt: 1.0e-6                   # s (the paper: 1e-9 s)
       beta: 0.25                   # average acceleration
       gamma: 0.5
-      tolerance: 1.0e-10
+      tolerance: 1.0e-8
       max_iterations: 25
     output:
       sample_rate: 50000.0         # Hz

@@ -71,7 +71,7 @@ SCHEMA: dict[str, Spec] = {
     "integrator.dt": Spec(1.0e-6, "s", "Newmark time step (the paper uses 1e-9 s)", "positive"),
     "integrator.beta": Spec(0.25, "", "Newmark beta (1/4: average acceleration)", "nonnegative"),
     "integrator.gamma": Spec(0.5, "", "Newmark gamma (1/2: no numerical damping)", "nonnegative"),
-    "integrator.tolerance": Spec(1.0e-10, "", "relative tolerance of the implicit step's iteration", "positive"),
+    "integrator.tolerance": Spec(1.0e-8, "", "relative tolerance of the implicit step's iteration", "positive"),
     "integrator.max_iterations": Spec(25, "", "iteration limit of the implicit step", "int>=1"),
     "output.sample_rate": Spec(50000.0, "Hz", "output samples per simulated second", "positive"),
     "initial.state": Spec("rest", "", "rest (q = 0, as in the paper) | steady (loaded steady state)", "choice"),
