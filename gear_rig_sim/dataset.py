@@ -82,7 +82,8 @@ class Dataset:
         if self._samples is None:
             blocks = list(_iter_signal_arrays(self.path, self.complete))
             if not blocks:
-                raise DatasetError(f"{self.path}: the ~/signals topic holds no samples")
+                where = "the file" if self.complete else "the complete chunks of the truncated file"
+                raise DatasetError(f"{self.path}: {where} hold no ~/signals samples")
             names = blocks[0][0]
             data = np.concatenate([b[1] for b in blocks], axis=1)
             self._samples = {name: data[i] for i, name in enumerate(names)}

@@ -1,0 +1,190 @@
+"""Sweeps: scenario files, parallel runs, manifest, bad overrides, interruption and resume."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+from gear_rig_sim import dataset
+from gear_rig_sim.errors import ConfigError
+from gear_rig_sim.params import load_params
+from gear_rig_sim.sweep import (
+    DONE,
+    FAILED,
+    INTERRUPTED,
+    MANIFEST_CSV,
+    MANIFEST_JSON,
+    load_scenario,
+    read_manifest,
+    run_sweep,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = ROOT / "config" / "scenarios"
+
+
+@pytest.mark.parametrize(
+    ("file", "runs"),
+    [("bearing_stiffness.yaml", 3), ("damping.yaml", 4), ("mesh_stiffness.yaml", 3)],
+)
+def test_shipped_scenarios_hold_the_papers_cases(file: str, runs: int) -> None:
+    scenario = load_scenario(SCENARIOS / file)
+    assert len(scenario.runs) == runs
+    for run in scenario.runs:
+        load_params(run.base, run.overrides)  # every override is valid
+    if file == "bearing_stiffness.yaml":
+        values = [r.overrides["pinion.bearing_stiffness"] for r in scenario.runs]
+        assert values == [1e6, 5e6, 1e7]
+
+
+def _scenario(tmp_path: Path, body: str) -> Path:
+    path = tmp_path / "scenario.yaml"
+    path.write_text(textwrap.dedent(body))
+    return path
+
+
+def test_grid_and_common_settings(tmp_path: Path) -> None:
+    path = _scenario(
+        tmp_path,
+        """
+        name: g
+        duration: 0.01
+        set: {output.sample_rate: 10000.0}
+        labels: {study: grid}
+        runs: [{name: a, set: {mesh.damping: 0.0}}, {name: b}]
+        grid: {load.drive_torque: [20.0, 45.0]}
+        """,
+    )
+    runs = load_scenario(path).runs
+    assert [r.name for r in runs] == [
+        "a_drive_torque-20.0", "a_drive_torque-45.0", "b_drive_torque-20.0", "b_drive_torque-45.0",
+    ]
+    assert runs[0].overrides == {"output.sample_rate": 10000.0, "mesh.damping": 0.0, "load.drive_torque": 20.0}
+    assert runs[3].labels == {"study": "grid", "load.drive_torque": "45.0"}
+
+
+@pytest.mark.parametrize(
+    ("body", "match"),
+    [
+        ("duration: -1\n", "duration"),
+        ("runs: [{name: a}, {name: a}]\n", "unique"),
+        ("colour: red\n", "unknown scenario key"),
+        ("base: nowhere.yaml\n", "does not exist"),
+        ("runs: [{name: 'a b'}]\n", "letters, digits"),
+    ],
+)
+def test_malformed_scenarios_are_refused(tmp_path: Path, body: str, match: str) -> None:
+    with pytest.raises(ConfigError, match=match):
+        load_scenario(_scenario(tmp_path, body))
+
+
+def test_a_bad_override_fails_that_run_only(tmp_path: Path) -> None:
+    path = _scenario(
+        tmp_path,
+        """
+        name: mixed
+        duration: 0.02
+        runs:
+          - {name: good1, set: {pinion.bearing_stiffness: 5.0e+6}}
+          - {name: typo, set: {pinion.bearing_stifness: 5.0e+6}}
+          - {name: good2, labels: {case: two}, set: {mesh.damping: 0.0}}
+        """,
+    )
+    out = tmp_path / "out"
+    result = run_sweep(path, out, workers=2, progress=None)
+    status = {row["name"]: row for row in result.rows}
+    assert status["good1"]["status"] == DONE and status["good2"]["status"] == DONE
+    assert status["typo"]["status"] == FAILED
+    assert "pinion.bearing_stifness" in status["typo"]["message"]
+    assert "did you mean pinion.bearing_stiffness" in status["typo"]["message"]
+    assert not (out / "typo.mcap").exists()
+    assert dataset.load(out / "good2.mcap").labels == {"case": "two"}
+    with (out / MANIFEST_CSV).open() as f:
+        rows = list(csv.DictReader(f))
+    assert [r["name"] for r in rows] == ["good1", "typo", "good2"]
+    assert json.loads(rows[0]["overrides"]) == {"pinion.bearing_stiffness": 5.0e6}
+    assert rows[0]["file"] == "good1.mcap" and float(rows[0]["duration"]) == 0.02
+    assert not result.ok
+
+
+_SWEEP_SCRIPT = textwrap.dedent(
+    """
+    import sys
+    from gear_rig_sim.sweep import run_sweep
+    try:
+        run_sweep(sys.argv[1], sys.argv[2], workers=1, progress=None)
+    except KeyboardInterrupt:
+        sys.exit(130)
+    """
+)
+
+
+def _long_scenario(tmp_path: Path, runs: int = 5) -> Path:
+    body = "name: slow\nduration: 0.4\nset: {output.sample_rate: 5000.0}\nruns:\n"
+    body += "".join(f"  - {{name: r{i}, set: {{load.drive_torque: {20 + i}.0}}}}\n" for i in range(runs))
+    return _scenario(tmp_path, body)
+
+
+def _start_sweep(scenario: Path, out: Path) -> subprocess.Popen[bytes]:
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    return subprocess.Popen(
+        [sys.executable, "-c", _SWEEP_SCRIPT, str(scenario), str(out)],
+        cwd=ROOT, env=env, start_new_session=True, stderr=subprocess.PIPE,
+    )
+
+
+def _wait_done(proc: subprocess.Popen[bytes], out: Path, count: int, timeout: float = 60.0) -> None:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if sum(row["status"] == DONE for row in read_manifest(out)) >= count:
+            return
+        assert proc.poll() is None, proc.stderr.read() if proc.stderr else ""
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    pytest.fail("the sweep made no progress")
+
+
+def test_killed_sweep_resumes_without_redoing_finished_runs(tmp_path: Path) -> None:
+    scenario = _long_scenario(tmp_path)
+    out = tmp_path / "out"
+    proc = _start_sweep(scenario, out)
+    _wait_done(proc, out, 1)
+    os.killpg(proc.pid, signal.SIGKILL)  # the parent and its workers, mid-run
+    proc.wait(timeout=10)
+    time.sleep(0.2)
+    finished = {p.name: (p.stat().st_ino, p.stat().st_mtime_ns) for p in out.glob("*.mcap")}
+    assert finished  # at least one run was complete before the kill
+    for name in finished:
+        assert dataset.load(out / name).complete  # final names only ever hold complete files
+    result = run_sweep(scenario, out, workers=2, progress=None)
+    assert result.ok and result.skipped >= len(finished)
+    for name, stamp in finished.items():
+        p = out / name
+        assert (p.stat().st_ino, p.stat().st_mtime_ns) == stamp  # not redone
+    assert sorted(p.name for p in out.glob("*.mcap")) == [f"r{i}.mcap" for i in range(5)]
+    assert not list(out.glob(".*.part"))
+    for i in range(5):
+        assert dataset.load(out / f"r{i}.mcap").parameters["load.drive_torque"] == 20.0 + i
+
+
+def test_sigterm_stops_a_sweep_and_marks_the_rest_interrupted(tmp_path: Path) -> None:
+    scenario = _long_scenario(tmp_path, runs=4)
+    out = tmp_path / "out"
+    proc = _start_sweep(scenario, out)
+    _wait_done(proc, out, 1)
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=30) == 130
+    rows = read_manifest(out)
+    assert {row["status"] for row in rows} <= {DONE, INTERRUPTED}
+    assert any(row["status"] == INTERRUPTED for row in rows)
+    assert not list(out.glob(".*.part"))
+    assert (out / MANIFEST_JSON).exists()
