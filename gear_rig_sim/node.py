@@ -16,8 +16,9 @@ second of wall time. If the CPU cannot keep up, a tick advances at most
 :data:`MAX_CATCHUP_TICKS` ticks' worth of samples, the rig falls behind and ``/diagnostics``
 says so (lag, overruns, WARN level).
 
-``~/torque_cmd`` (std_msgs/Float64, N m) sets the pinion drive torque from the next tick on;
-non-finite values and values beyond ``load.max_torque`` are refused with a warning and counted
+``~/torque_cmd`` (std_msgs/Float64, N m) sets the pinion drive torque: an accepted command
+runs an extra tick at once (inputs are read at the start of a tick), so the block published
+right away, the samples not computed before its arrival, already feels it; non-finite values and values beyond ``load.max_torque`` are refused with a warning and counted
 as dropped. The kernel releases the GIL; on the ``dds`` side commands are received by Cyclone's
 own threads while the kernel runs, on the ``rclpy`` side by the executor's second thread.
 
@@ -135,6 +136,8 @@ class Rig:
         self._pending_torque: tuple[float, float] | None = None  # (value, wall time received)
         self._pending_rtf: float | None = None
         self._stopping = threading.Event()
+        self._tick_lock = threading.RLock()
+        self._running = False  # between run()'s start and finish(): commands trigger ticks
         self._finished = False
         self._anchor_wall = 0.0
         self._anchor_unix = 0.0
@@ -164,6 +167,8 @@ class Rig:
         with self._lock:
             self._pending_torque = (value, self.transport.now())
             self.stats.commands_accepted += 1
+        if self._running:
+            self.tick()  # an extra tick now: its block (the samples not yet computed) feels the command
 
     def _on_parameters(self, changes: dict[str, Any]) -> str | None:
         fixed = sorted(set(changes) - set(LIVE_PARAMETERS))
@@ -188,6 +193,7 @@ class Rig:
             self._limit = self.sim.sample_index + samples_in(duration, self._period)
         self._anchor(self.transport.now())
         self._window_start = self._window_now()
+        self._running = True
         self.transport.create_timer(self._tick_period, self.tick)
         self.transport.create_timer(DIAGNOSTICS_PERIOD, self.publish_diagnostics)
         self._log.info(
@@ -231,7 +237,12 @@ class Rig:
         return torque[1]
 
     def tick(self, final: bool = False) -> None:
-        """Advance to the wall clock and publish (the tick timer's callback)."""
+        """Advance to the wall clock and publish (the tick timer's callback; also run at once
+        when a torque command arrives). Serialized: a tick from another thread waits."""
+        with self._tick_lock:
+            self._tick(final)
+
+    def _tick(self, final: bool) -> None:
         if self._finished:
             return
         start = self.transport.now()
@@ -345,6 +356,7 @@ class Rig:
         """Publish the last block and the last diagnostics, close the sinks and the transport."""
         if self._finished:
             return
+        self._running = False
         try:
             self.tick(final=True)
             self.publish_diagnostics()

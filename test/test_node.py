@@ -109,6 +109,7 @@ def _rig(**overrides: Any) -> tuple[Rig, FakeTransport, RecordingSink]:
     sink = RecordingSink()
     rig = Rig(params, transport, [sink])
     rig._anchor(transport.time)  # what run() does before spinning
+    rig._running = True
     return rig, transport, sink
 
 
@@ -166,17 +167,18 @@ def test_per_quantity_topics_follow_the_publish_rate_grid() -> None:
     assert js.effort[0] == 45.0
 
 
-def test_commands_are_checked_applied_next_tick_and_counted() -> None:
+def test_commands_are_checked_applied_at_once_and_counted() -> None:
     rig, transport, sink = _rig()
     command = transport.subscriptions["~/torque_cmd"]
     for bad in (float("nan"), float("inf"), 250.0, -201.0):
         command(m.float64_msg(bad))
     assert rig.stats.commands_dropped == 4 and rig.sim.torque == 45.0
-    command(m.float64_msg(20.0))
-    assert rig.sim.torque == 45.0  # not before the next tick
+    transport.time += 0.005
+    command(m.float64_msg(20.0))  # runs a tick at once, whose block already feels the command
+    assert rig.sim.torque == 20.0 and rig.stats.commands_accepted == 1
+    assert len(transport.of("~/signals")) == 1 and transport.of("~/joint_states")[-1].effort[0] == 20.0
     transport.time += 0.01
     rig.tick()
-    assert rig.sim.torque == 20.0 and rig.stats.commands_accepted == 1
     assert transport.of("~/joint_states")[-1].effort[0] == 20.0 and sink.torques[-1] == 20.0
     values = rig.diagnostic_values()
     assert values["dropped_commands"] == 4 and values["accepted_commands"] == 1
