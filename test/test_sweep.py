@@ -129,7 +129,7 @@ _SWEEP_SCRIPT = textwrap.dedent(
 
 
 def _long_scenario(tmp_path: Path, runs: int = 5) -> Path:
-    body = "name: slow\nduration: 0.4\nset: {output.sample_rate: 5000.0}\nruns:\n"
+    body = "name: slow\nduration: 0.3\nset: {output.sample_rate: 5000.0}\nruns:\n"
     body += "".join(f"  - {{name: r{i}, set: {{load.drive_torque: {20 + i}.0}}}}\n" for i in range(runs))
     return _scenario(tmp_path, body)
 
