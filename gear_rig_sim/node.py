@@ -444,7 +444,7 @@ def make_sinks(record: str | None = None, rerun: str | None = None, config: str 
     """A sink factory for ``--record FILE.mcap`` (MCAP recorder) and ``--rerun MODE`` (viewer)."""
 
     def build(params: Parameters) -> list[Sink]:
-        made: list[Sink] = []
+        made: list[Any] = []  # the sinks type their blocks with their own protocols
         try:
             if record:
                 from gear_rig_sim.recorder import BlockRecorder
