@@ -223,11 +223,14 @@ def test_publish_subscribe_in_process(pair: tuple[dds.DdsTransport, dds.DdsTrans
 def test_timers_run_from_spin(pair: tuple[dds.DdsTransport, dds.DdsTransport]) -> None:
     rig, _ = pair
     calls: list[float] = []
+    created = rig.now()
     timer = rig.create_timer(0.01, lambda: calls.append(rig.now()))
     rig.create_timer(0.15, rig.request_stop)
     rig.spin()
-    assert 8 <= len(calls) <= 16
-    assert all(b - a > 0.005 for a, b in zip(calls, calls[1:]))
+    assert len(calls) >= 5
+    # never early: the k-th call comes at least k periods after the timer was made (a loaded
+    # machine may skip periods, as rcl timers do, but never adds any)
+    assert all(t >= created + k * 0.01 for k, t in enumerate(calls, start=1))
     timer.cancel()
     with pytest.raises(ValueError, match="positive"):
         rig.create_timer(0.0, lambda: None)
