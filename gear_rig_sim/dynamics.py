@@ -144,7 +144,7 @@ def newmark_steps(st, c, model, torque, dt, n_steps):  # type: ignore[no-untyped
                 if not math.isfinite(ell_p):
                     return BAD_GEOMETRY
                 m_p = contact_ratio(ell_p, c[C_PATH], c[C_INV_PB])
-            frac = crossing_fraction(phase0, dphase, m_p)
+            frac = crossing_fraction(phase0, dphase, m_p) if kl != ku else 1.0
             if restart:
                 # At a change of contact the acceleration jumps (q and q̇ do not): re-solve it
                 # with the new stiffness by a pass of zero length before going on.

@@ -2,8 +2,8 @@
 
 It is written independently of the kernels, as directly from the paper as possible: δ from
 eqs. 3-5 with arccos and arctan, its gradient from eqs. 19-26 (with eq. 24-25's bracket
-restored), the full 6×6 mass matrix of eq. 27, and an exact Newton iteration with a
-finite-difference Jacobian solved by ``numpy.linalg.solve``. The tests check the numba kernels
+restored), the full 6×6 mass matrix of eq. 27, and a Newton iteration on a
+finite-difference Jacobian of the full residual, solved by ``numpy.linalg.solve``. The tests check the numba kernels
 against it and the benchmark uses it as the in-run baseline.
 """
 
@@ -170,8 +170,8 @@ class ReferenceModel:
 
 
 def _newmark_part(model: ReferenceModel, s: ReferenceState, torque: float, dt: float, k_mesh: float) -> ReferenceState:
-    """One Newmark step of ``dt`` with the mesh stiffness held at ``k_mesh``: full Newton
-    iteration with a finite-difference Jacobian."""
+    """One Newmark step of ``dt`` with the mesh stiffness held at ``k_mesh``: Newton iteration
+    on a finite-difference Jacobian of the whole residual (6×6, formed once per step)."""
     beta, gamma = model.p.integrator.beta, model.p.integrator.gamma
     h = dt * s.v + dt * dt * (0.5 - beta) * s.a
     w = s.v + dt * (1.0 - gamma) * s.a
@@ -180,18 +180,19 @@ def _newmark_part(model: ReferenceModel, s: ReferenceState, torque: float, dt: f
     def res(acc: np.ndarray) -> np.ndarray:
         return model.residual(s.q + h + beta * dt * dt * acc, w + gamma * dt * acc, acc, k_mesh, torque)
 
-    for _ in range(20):
-        r = res(a)
-        jac = np.empty((6, 6))
-        for j in range(6):
-            step = 1e-6 * (abs(a[j]) + 1.0)
-            da = np.zeros(6)
-            da[j] = step
-            jac[:, j] = (res(a + da) - r) / step
+    r = res(a)
+    jac = np.empty((6, 6))
+    for j in range(6):
+        step = 1e-6 * (abs(a[j]) + 1.0)
+        da = np.zeros(6)
+        da[j] = step
+        jac[:, j] = (res(a + da) - r) / step
+    for _ in range(50):
         correction = np.linalg.solve(jac, -r)
         a = a + correction
         if np.all(np.abs(correction) <= 1e-12 * (np.abs(a) + 1.0)):
             break
+        r = res(a)
     return ReferenceState(s.q + h + beta * dt * dt * a, w + gamma * dt * a, a)
 
 
