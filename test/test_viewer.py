@@ -1,0 +1,207 @@
+"""Tests of the Rerun viewer sink: mode parsing, min/max decimation and an .rrd round trip."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gear_rig_sim import viewer
+from gear_rig_sim.params import default_params
+from gear_rig_sim.signals import INDEX
+from gear_rig_sim.simulator import SampleBlock, Simulator
+
+rerun = pytest.importorskip("rerun")
+from rerun.chunk import RrdReader  # noqa: E402
+
+
+# ---------------------------------------------------------------------------------- modes
+@pytest.mark.parametrize(
+    ("text", "kind", "target"),
+    [
+        ("spawn", "spawn", None),
+        ("save:out/run.rrd", "save", "out/run.rrd"),
+        ("SAVE:run.RRD", "save", "run.RRD"),
+        ("connect", "connect", viewer.DEFAULT_URL),
+        ("connect:rerun+http://127.0.0.1:9877/proxy", "connect", "rerun+http://127.0.0.1:9877/proxy"),
+    ],
+)
+def test_parse_rerun_mode(text: str, kind: str, target: str | None) -> None:
+    mode = viewer.parse_rerun_mode(text)
+    assert (mode.kind, mode.target) == (kind, target)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("view", "unknown mode; valid modes: spawn, save:FILE.rrd"),
+        ("spawn:now", "unknown mode"),
+        ("save", "save needs a file name"),
+        ("save:run.csv", r"must end in \.rrd"),
+        ("connect:http://localhost:9876", "must start with rerun\\+http://"),
+    ],
+)
+def test_parse_rerun_mode_errors(text: str, message: str) -> None:
+    with pytest.raises(viewer.RerunModeError, match=message):
+        viewer.parse_rerun_mode(text)
+    with pytest.raises(argparse.ArgumentTypeError, match=message):
+        viewer.rerun_mode_type(text)
+
+
+# ---------------------------------------------------------------------------------- decimation
+def _naive_extrema(values: np.ndarray, bucket: int) -> list[list[int]]:
+    out = []
+    for start in range(0, values.size, bucket):
+        part = values[start : start + bucket]
+        lo, hi = int(np.argmin(part)) + start, int(np.argmax(part)) + start
+        out.append(sorted({lo, hi}))
+    return out
+
+
+@pytest.mark.parametrize(("n", "bucket"), [(100, 25), (103, 25), (7, 1), (30, 50)])
+def test_bucket_extrema_matches_a_naive_reference(n: int, bucket: int) -> None:
+    rng = np.random.default_rng(5)
+    data = rng.normal(size=(3, n))
+    data[1, : min(n, bucket)] = 2.5  # a constant bucket gives one point
+    rows = np.array([0, 1, 2])
+    index, keep = viewer.bucket_extrema(data, rows, bucket)
+    for r in rows:
+        got = [list(pair[k]) for pair, k in zip(index[r], keep[r])]
+        assert got == _naive_extrema(data[r], bucket)
+
+
+def test_nice_and_default_displacement_scale() -> None:
+    assert [viewer.nice_scale(x) for x in (0.3, 1.0, 4.2, 10.0, 37.0, 180.0)] == [1, 1, 2, 10, 20, 100]
+    params = default_params()
+    # Steady mesh force ~ 736 N on 1e6 N/m bearings: ~0.74 mm drawn at about 0.15 d = 7.5 mm.
+    assert viewer.default_displacement_scale(params) == 10
+    stiff = params.with_overrides({"pinion.bearing_stiffness": 1e7, "gear.bearing_stiffness": 1e7})
+    assert viewer.default_displacement_scale(stiff) == 100
+
+
+# ---------------------------------------------------------------------------------- round trip
+DURATION = 0.1  # s
+
+
+@pytest.fixture(scope="module")
+def run() -> tuple[SampleBlock, list[SampleBlock]]:
+    params = default_params()
+    sim = Simulator(params)
+    sizes = [777, 1, 24, 2000, 1198, 1000]  # odd sizes: buckets span blocks
+    assert sum(sizes) == round(DURATION * params.output.sample_rate)
+    blocks = [sim.advance(n) for n in sizes]
+    return SampleBlock.concatenate(blocks), blocks
+
+
+def _save(tmp_path: Path, blocks: list[SampleBlock], background: bool) -> tuple[Path, viewer.RerunSink]:
+    path = tmp_path / "run.rrd"
+    sink = viewer.RerunSink(default_params(), f"save:{path}", background=background, recording_id="test")
+    for block in blocks:
+        sink.write(block)
+    sink.close()
+    sink.close()  # harmless to repeat
+    return path, sink
+
+
+@pytest.mark.parametrize("background", [True, False])
+def test_rrd_round_trip_holds_the_simulator_output(tmp_path: Path, run, background: bool) -> None:  # type: ignore[no-untyped-def]
+    whole, blocks = run
+    params = default_params()
+    path, sink = _save(tmp_path, blocks, background)
+    assert sink.samples_in == len(whole)
+    data = viewer.read_rrd(path)
+    t_ns = np.rint(whole.t * 1e9).astype(np.int64)
+    sample_of = {int(ns): i for i, ns in enumerate(t_ns)}
+
+    # Every series: each logged point is a simulator sample at its own time; each 25-sample
+    # bucket (2 kHz at 50 kHz) contributes its smallest and its largest sample.
+    bucket = round(params.output.sample_rate / viewer.DEFAULT_DISPLAY_RATE)
+    assert sink.bucket == bucket == 25
+    total = 0
+    for spec in viewer.SERIES:
+        columns = data[spec.entity]
+        times = np.asarray(columns[viewer.TIMELINE])
+        values = np.array([v[0] for v in columns["Scalars:scalars"]])
+        index = np.array([sample_of[int(ns)] for ns in times])
+        expected = whole.data[INDEX[spec.channel], index] * spec.scale
+        assert np.array_equal(values, expected), spec.entity
+        source = whole.data[INDEX[spec.channel]]
+        for start in range(0, len(whole), bucket):
+            inside = (index >= start) & (index < start + bucket)
+            part = source[start : start + bucket] * spec.scale
+            assert values[inside].max() == part.max() and values[inside].min() == part.min()
+        total += len(values)
+    assert total == sink.points_out
+
+    # The 2D view: one frame per 1/60 s, the wheels placed at the simulated centres and angles.
+    frames = data[viewer.PINION]
+    index = np.array([sample_of[int(ns)] for ns in frames[viewer.TIMELINE]])
+    frame_of = np.floor(whole.t * viewer.DEFAULT_FRAME_RATE + 1e-9)
+    assert len(index) == sink.frames_out == len(np.unique(frame_of)) >= 6
+    assert np.array_equal(index, np.flatnonzero(np.diff(frame_of, prepend=-1.0) > 0))
+    for path_, names in ((viewer.PINION, ("x1", "y1", "theta1")), (viewer.GEAR, ("x2", "y2", "theta2"))):
+        columns = data[path_]
+        translation = np.array([v[0] for v in columns["Transform3D:translation"]])
+        quaternion = np.array([v[0] for v in columns["Transform3D:quaternion"]])
+        x, y, theta = (whole.data[INDEX[n], index] for n in names)
+        offset = params.mesh.center_distance if path_ == viewer.GEAR else 0.0
+        assert np.allclose(translation[:, 0], offset + x, rtol=0, atol=1e-8)
+        assert np.allclose(translation[:, 1], y, rtol=0, atol=1e-8)
+        angle = 2.0 * np.arctan2(quaternion[:, 2], quaternion[:, 3])
+        assert np.allclose(np.angle(np.exp(1j * (angle - theta))), 0.0, atol=1e-5)
+    contact = data[f"{viewer.SCENE}/path_of_contact"]
+    two_pairs = whole.data[INDEX["mesh_stiffness"], index] == params.mesh.stiffness_two_pair
+    labels = [v[0] for v in contact["LineStrips2D:labels"]]
+    assert [label.startswith("two pairs") for label in labels] == list(two_pairs)
+    for entity in ("line_of_action", "line_of_centres", "pressure_angle", "pitch_point", "displacement"):
+        assert len(data[f"{viewer.SCENE}/{entity}"][viewer.TIMELINE]) == len(index)
+    angle_labels = [v[1] for v in data[f"{viewer.SCENE}/pressure_angle"]["LineStrips2D:labels"]]
+    expected_labels = [f"α = {math.degrees(a):.2f}°" for a in whole.data[INDEX["pressure_angle"], index]]
+    assert angle_labels == expected_labels
+
+
+def test_rrd_holds_the_static_scene_and_the_blueprint(tmp_path: Path, run) -> None:  # type: ignore[no-untyped-def]
+    _, blocks = run
+    path, _ = _save(tmp_path, blocks[:2], background=False)
+    reader = RrdReader(str(path))
+    assert reader.blueprints(), "the default blueprint is saved with the recording"
+    static = {c.entity_path.lstrip("/") for c in reader.stream() if c.is_static}
+    for wheel in (viewer.PINION, viewer.GEAR):
+        assert {f"{wheel}/outline", f"{wheel}/circles", f"{wheel}/hub"} <= static
+    assert {spec.entity for spec in viewer.SERIES} <= static  # names, colours and units
+    assert viewer.SCENE in static
+
+
+def test_sink_refuses_writes_after_close_and_bad_arguments(tmp_path: Path) -> None:
+    params = default_params()
+    with viewer.RerunSink(params, f"save:{tmp_path / 'a.rrd'}") as sink:
+        sink.write(np.zeros((len(INDEX), 0)))
+    with pytest.raises(viewer.GearRigError, match="closed"):
+        sink.write(np.zeros((len(INDEX), 3)))
+    with pytest.raises(ValueError, match="display_rate must be positive"):
+        viewer.RerunSink(params, "spawn", display_rate=0.0)
+    with pytest.raises(viewer.RerunModeError):
+        viewer.RerunSink(params, "save:a.txt")
+
+
+def test_saved_blueprint_names_the_views_with_units(tmp_path: Path, run) -> None:  # type: ignore[no-untyped-def]
+    _, blocks = run
+    path, sink = _save(tmp_path, blocks[:1], background=False)
+    reader = RrdReader(str(path))
+    names = set()
+    for chunk in reader.stream(store=reader.blueprints()[0]):
+        table = chunk.to_record_batch()
+        if "ViewBlueprint:display_name" in table.schema.names:
+            names.update(v[0] for v in table.column("ViewBlueprint:display_name").to_pylist() if v)
+    assert names == {
+        f"Gear pair (m) · centre displacement ×{sink.displacement_scale:g}",
+        "Accelerometer at the sensor radius (m/s²)",
+        "Pressure angle α (deg)",
+        "Contact ratio m_p (–)",
+        "Mesh deformation δ (m)",
+        "Mesh stiffness k_m (N/m)",
+        "Shaft speeds (rad/s)",
+    }
