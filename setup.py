@@ -35,6 +35,7 @@ setup(
         "viewer": ["rerun-sdk>=0.41"],
         "plots": ["matplotlib>=3.7"],
         "test": ["pytest>=8", "mypy>=1.10", "rclpy-intellisense>=1.2"],
+        "dask": ["dask[distributed]>=2024.1", "fsspec>=2024.1"],
     },
     zip_safe=True,
     entry_points={
