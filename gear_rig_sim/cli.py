@@ -43,10 +43,39 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--sample-rate", type=float, help="output sample rate, Hz (output.sample_rate)")
     _add_config_options(sim)
     sim.add_argument("--out", type=Path, required=True, help="output file: .csv, .npz or .mcap")
-    sim.add_argument("--overwrite", action="store_true", help="replace an existing output file")
+    sim.add_argument("--overwrite", action="store_true", help="replace an existing .csv/.npz (MCAP files are never overwritten)")
+    sim.add_argument("--label", action="append", default=[], metavar="KEY=VALUE", help="a label stored in the MCAP metadata (repeatable)")
+    _add_rerun_option(sim)
     sim.add_argument("--quiet", action="store_true", help="no progress bar")
     sim.set_defaults(handler=_simulate)
+
+    run = sub.add_parser("run", help="the real-time rig: ROS 2 topics, optional recording and viewer")
+    run.add_argument("--backend", choices=("auto", "rclpy", "dds"), default="auto",
+                     help="middleware: rclpy where importable, else Cyclone DDS with ROS 2 naming (default: auto)")
+    _add_config_options(run)
+    run.add_argument("--duration", type=float, metavar="S", help="stop after S simulated seconds (default: until SIGINT/SIGTERM)")
+    run.add_argument("--record", metavar="FILE.mcap", help="record every topic to a rosbag2-compatible MCAP file")
+    _add_rerun_option(run)
+    run.set_defaults(handler=_run)
+
+    sweep = sub.add_parser("sweep", help="a scenario's runs in parallel, one MCAP each, with a manifest")
+    sweep.add_argument("scenario", type=Path, help="scenario file (YAML), e.g. config/scenarios/damping.yaml")
+    sweep.add_argument("--out", type=Path, required=True, help="output folder (resumed if it holds a manifest)")
+    sweep.add_argument("--workers", type=int, help="worker processes (default: one per core)")
+    sweep.set_defaults(handler=_sweep)
     return parser
+
+
+def _add_rerun_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--rerun", metavar="MODE", help="stream to Rerun: spawn | save:FILE.rrd | connect[:URL] (default: off)")
+
+
+def _viewer(params, mode: str | None):  # type: ignore[no-untyped-def]
+    if not mode:
+        return None
+    from gear_rig_sim.viewer import RerunSink
+
+    return RerunSink(params, mode)
 
 
 def _resolve_params(args: argparse.Namespace):  # type: ignore[no-untyped-def]
@@ -80,22 +109,57 @@ def _simulate(args: argparse.Namespace) -> int:
     out: Path = args.out
     _check_output(out, args.overwrite)
 
-    from gear_rig_sim.export import write_csv, write_npz
+    from gear_rig_sim.params import parse_overrides
     from gear_rig_sim.progress import ProgressBar
-    from gear_rig_sim.simulator import Simulator
 
-    sim = Simulator(params)
     steps = args.duration / params.integrator.dt
     bar = ProgressBar(f"{params.model} model", enabled=not args.quiet and (steps > 2e6 or sys.stderr.isatty()))
-    block = sim.run(args.duration, progress=bar)
-    suffix = out.suffix.lower()
-    if suffix == ".csv":
+    viewer = _viewer(params, args.rerun)
+    if out.suffix.lower() == ".mcap":
+        from gear_rig_sim.recorder import record_simulation
+
+        result = record_simulation(
+            params, out, args.duration, labels=parse_overrides(args.label), overrides=parse_overrides(args.overrides),
+            config_path=args.config, progress=bar, extra_sinks=[viewer] if viewer else [],
+        )
+        return 130 if result.interrupted else 0
+
+    from gear_rig_sim.export import write_csv, write_npz
+    from gear_rig_sim.simulator import Simulator
+
+    try:
+        block = Simulator(params).run(args.duration, progress=bar, on_block=viewer.write if viewer else None)
+    finally:
+        if viewer:
+            viewer.close()
+    if out.suffix.lower() == ".csv":
         write_csv(out, block)
-    elif suffix == ".npz":
-        write_npz(out, block, {"parameters": params.to_flat(), "version": __version__})
     else:
-        raise ConfigError("--out", "MCAP output needs the recorder (gear_rig_sim.recorder), not installed")
+        write_npz(out, block, {"parameters": params.to_flat(), "version": __version__})
     return 0
+
+
+def _run(args: argparse.Namespace) -> int:
+    params = _resolve_params(args)
+    if args.duration is not None and not (args.duration > 0 and args.duration < float("inf")):
+        raise ConfigError("--duration", f"must be a positive number of seconds (got {args.duration})")
+    if args.record:
+        _check_output(Path(args.record), overwrite=False)
+    from gear_rig_sim.node import make_sinks, run_rig
+
+    config = str(args.config) if args.config else None
+    factory = make_sinks(args.record, args.rerun, config) if (args.record or args.rerun) else None
+    run_rig(params, backend=args.backend, duration=args.duration, sink_factory=factory)
+    return 0
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError("--workers", f"must be at least 1 (got {args.workers})")
+    from gear_rig_sim.sweep import run_sweep
+
+    result = run_sweep(args.scenario, args.out, workers=args.workers)
+    return 0 if result.ok else 1
 
 
 def main(argv: Sequence[str] | None = None) -> int:

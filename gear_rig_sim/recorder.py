@@ -844,6 +844,7 @@ def record_simulation(
     progress: Callable[[int, int], None] | None = None,
     atomic: bool = False,
     catch_signals: bool = True,
+    extra_sinks: Sequence[Any] = (),
 ) -> RecordResult:
     """Run the simulator as fast as it goes and record the run (``simulate --out FILE.mcap``).
 
@@ -856,6 +857,8 @@ def record_simulation(
         atomic: write under a temporary name, rename when complete.
         catch_signals: SIGINT/SIGTERM stop the run and finish the file (main thread only);
             the result then says ``interrupted``.
+        extra_sinks: objects with ``write(block)`` and ``close()`` (e.g. the Rerun viewer) fed
+            the same blocks; closed at the end.
 
     Raises:
         RecorderError: the file cannot be written.
@@ -872,13 +875,20 @@ def record_simulation(
     step = max(sink.samples_per_message, BLOCK_SAMPLES // sink.samples_per_message * sink.samples_per_message)
     started = time.perf_counter()
     done = 0
-    with _StopRequest(catch_signals) as stop, sink:
-        while done < total and stop.requested is None:
-            n = min(step, total - done)
-            sink.write(sim.advance(n), sim.torque)
-            done += n
-            if progress is not None:
-                progress(done, total)
+    try:
+        with _StopRequest(catch_signals) as stop, sink:
+            while done < total and stop.requested is None:
+                n = min(step, total - done)
+                block = sim.advance(n)
+                sink.write(block, sim.torque)
+                for extra in extra_sinks:
+                    extra.write(block)
+                done += n
+                if progress is not None:
+                    progress(done, total)
+    finally:
+        for extra in extra_sinks:
+            extra.close()
     return RecordResult(
         sink.path, done, done * sim.sample_period, time.perf_counter() - started, stop.requested is not None
     )

@@ -288,11 +288,12 @@ class Simulator:
         duration: float,
         progress: ProgressCallback | None = None,
         chunk_samples: int | None = None,
+        on_block: Callable[[SampleBlock], None] | None = None,
     ) -> SampleBlock:
         """Advance by ``duration`` seconds and return every sample as one block.
 
-        ``progress(done, total)`` is called after each chunk (default chunk: about 0.5 s of
-        computing at the kernel's usual speed).
+        The run goes in chunks (default: about 5e5 steps each); after each, ``on_block(chunk)``
+        (a sink, e.g. the viewer) and ``progress(done, total)`` are called.
         """
         total = samples_in(duration, self.sample_period)
         chunk = chunk_samples or max(1, int(5e5 / self._decimation))
@@ -300,7 +301,10 @@ class Simulator:
         done = 0
         while done < total:
             n = min(chunk, total - done)
-            blocks.append(self.advance(n))
+            block = self.advance(n)
+            blocks.append(block)
+            if on_block is not None:
+                on_block(block)
             done += n
             if progress is not None:
                 progress(done, total)

@@ -97,3 +97,17 @@ def test_diverging_run_exits_1(tmp_path: Path) -> None:
                "--set", "gear.bearing_stiffness=1e3", "--out", str(tmp_path / "a.csv"))
     assert done.returncode == 1 and "base radii" in done.stderr
     assert not (tmp_path / "a.csv").exists()
+
+
+def test_simulate_mcap_reads_back(tmp_path: Path) -> None:
+    from gear_rig_sim import dataset
+
+    out = tmp_path / "run.mcap"
+    done = cli("simulate", "--duration", "0.01", "--model", "previous", "--label", "case=demo", "--out", str(out))
+    assert done.returncode == 0, done.stderr
+    data = dataset.load(out)
+    expected = Simulator(default_params(), "previous").run(0.01)
+    np.testing.assert_array_equal(np.vstack([data.samples[name] for name in CHANNELS]), expected.data)
+    assert data.labels["case"] == "demo" and data.model == "previous"
+    done = cli("simulate", "--duration", "0.01", "--out", str(out))
+    assert done.returncode == 2 and "exists" in done.stderr
