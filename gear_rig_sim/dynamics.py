@@ -117,6 +117,10 @@ def newmark_steps(st, c, model, torque, dt, n_steps):  # type: ignore[no-untyped
     j2 = i2 + m2 * e2 * e2
     tol = c[C_TOL]
     max_it = int(c[C_MAXIT])
+    # Tangent factors of a whole step without eccentricity (the usual case), computed once.
+    no_ecc = e1 == 0.0 and e2 == 0.0
+    ia1_dt, is1_dt = _block_inverse(m1 + gamma * dt * c1 + beta * dt * dt * k1, 0.0, 0.0, j1 + gamma * dt * ct1)
+    ia2_dt, is2_dt = _block_inverse(m2 + gamma * dt * c2 + beta * dt * dt * k2, 0.0, 0.0, j2 + gamma * dt * ct2)
     for _ in range(n_steps):
         left = dt  # time still to cover in this step, s
         first = True
@@ -187,8 +191,11 @@ def newmark_steps(st, c, model, torque, dt, n_steps):  # type: ignore[no-untyped
                 s2, co2 = math.sin(t2 + dth2), math.cos(t2 + dth2)
             bb1, cc1 = -m1 * e1 * s1, m1 * e1 * co1
             bb2, cc2 = -m2 * e2 * s2, m2 * e2 * co2
-            ia1, is1 = _block_inverse(m1 + gdt * c1 + bdt2 * k1, bb1, cc1, j1 + gdt * ct1)
-            ia2, is2 = _block_inverse(m2 + gdt * c2 + bdt2 * k2, bb2, cc2, j2 + gdt * ct2)
+            if no_ecc and hs == dt:
+                ia1, is1, ia2, is2 = ia1_dt, is1_dt, ia2_dt, is2_dt
+            else:
+                ia1, is1 = _block_inverse(m1 + gdt * c1 + bdt2 * k1, bb1, cc1, j1 + gdt * ct1)
+                ia2, is2 = _block_inverse(m2 + gdt * c2 + bdt2 * k2, bb2, cc2, j2 + gdt * ct2)
             smesh = gdt * cm + bdt2 * km
             g0, g1, g2, g3, g4, g5 = -gx, -gy, r1, gx, gy, r2
             z0, z1, z2 = _solve_block(ia1, is1, bb1, cc1, g0, g1, g2)
