@@ -70,7 +70,7 @@ DEFAULT_MAX_BATCH = 1.0
 #: Batches that may wait for the sender thread before ``write`` waits for it.
 QUEUE_BATCHES = 16
 #: Default width of the time-series plots around the time cursor, s.
-DEFAULT_PLOT_WINDOW = 0.05
+DEFAULT_PLOT_WINDOW = 0.2
 
 
 class RerunModeError(GearRigError, ValueError):
@@ -165,14 +165,22 @@ _SERIES_ROWS = np.array([INDEX[spec.channel] for spec in SERIES])
 SCENE = "gears/pair"
 PINION = f"{SCENE}/pinion"
 GEAR = f"{SCENE}/gear"
+STATUS = f"{SCENE}/status"
 
 _PINION_COLOR = (70, 130, 180)
 _GEAR_COLOR = (230, 140, 40)
-_CIRCLE_COLOR = (150, 150, 150)
+_CIRCLE_COLOR = (95, 95, 100)
 _ACTION_COLOR = (60, 170, 90)
-_TWO_PAIR_COLOR = (220, 50, 50)
-_ONE_PAIR_COLOR = (240, 200, 40)
+#: Colours of the path of contact: two pairs in contact (k_u), one pair (k_l).
+TWO_PAIR_COLOR = (220, 50, 50)
+ONE_PAIR_COLOR = (240, 200, 40)
 _DISPLACEMENT_COLOR = (200, 60, 200)
+
+
+def rgba_u32(rgb: tuple[int, int, int]) -> int:
+    """An opaque colour as Rerun stores it (0xRRGGBBAA)."""
+    r, g, b = rgb
+    return (r << 24) | (g << 16) | (b << 8) | 0xFF
 
 
 def nice_scale(target: float) -> float:
@@ -287,15 +295,30 @@ def blueprint(params: Parameters, displacement_scale: float, plot_window: float 
     def plot(name: str, origin: str) -> rrb.TimeSeriesView:
         return rrb.TimeSeriesView(origin=origin, name=name, time_ranges=window, plot_legend=rrb.PlotLegend(visible=True))
 
+    # The view's frame has y down (the scene flips it), so "above the gears" is negative y here.
     gears = rrb.Spatial2DView(
         origin="gears",
         name=f"Gear pair (m) · centre displacement ×{displacement_scale:g}",
-        visual_bounds=rrb.VisualBounds2D(x_range=[-a1 - margin, d + a2 + margin], y_range=[-a2 - margin, a2 + margin]),
+        visual_bounds=rrb.VisualBounds2D(
+            x_range=[-a1 - margin, d + a2 + margin], y_range=[-a2 - 2.5 * margin, a2 + margin]
+        ),
+        background=(24, 24, 28),
+    )
+    pitch = d * params.pinion.base_radius / (params.pinion.base_radius + params.gear.base_radius)
+    zoom = 2.2 * (a1 - params.pinion.base_radius) + 0.004
+    mesh = rrb.Spatial2DView(
+        origin="gears",
+        name="Mesh zone: line of action, path of contact (m)",
+        visual_bounds=rrb.VisualBounds2D(x_range=[pitch - zoom, pitch + zoom], y_range=[-0.8 * zoom, 0.8 * zoom]),
         background=(24, 24, 28),
     )
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Vertical(gears, plot("Accelerometer at the sensor radius (m/s²)", "series/accel"), row_shares=[3, 2]),
+            rrb.Vertical(
+                rrb.Horizontal(gears, mesh, column_shares=[3, 2]),
+                plot("Accelerometer at the sensor radius (m/s²)", "series/accel"),
+                row_shares=[3, 2],
+            ),
             rrb.Vertical(
                 plot("Pressure angle α (deg)", "series/pressure_angle"),
                 plot("Contact ratio m_p (–)", "series/contact_ratio"),
@@ -307,7 +330,7 @@ def blueprint(params: Parameters, displacement_scale: float, plot_window: float 
         ),
         rrb.BlueprintPanel(expanded=False),
         rrb.SelectionPanel(expanded=False),
-        rrb.TimePanel(timeline=TIMELINE, expanded=True),
+        rrb.TimePanel(timeline=TIMELINE, state="collapsed"),
     )
 
 
@@ -417,7 +440,7 @@ class RerunSink:
             circles = [gp.circle(r) for r in (wheel.base_radius, wheel.addendum_radius, wheel.root_radius)]
             rec.log(
                 f"{path}/circles",
-                rr.LineStrips2D(circles, colors=[_CIRCLE_COLOR], radii=thin, draw_order=10.0),
+                rr.LineStrips2D(circles, colors=[_CIRCLE_COLOR], radii=rr.Radius.ui_points(0.5), draw_order=10.0),
                 static=True,
             )
             rec.log(
@@ -441,15 +464,9 @@ class RerunSink:
             rr.Points2D([[0.0, 0.0], [d, 0.0]], colors=[(255, 255, 255)], radii=rr.Radius.ui_points(2.5), labels=["O1", "O2"]),
             static=True,
         )
-        scale = f"×{self.displacement_scale:g}"
         rec.log(
             f"{SCENE}/displacement",
-            rr.Arrows2D.from_fields(
-                colors=[_DISPLACEMENT_COLOR],
-                radii=rr.Radius.ui_points(1.5),
-                labels=[f"pinion centre {scale}", f"gear centre {scale}"],
-                draw_order=40.0,
-            ),
+            rr.Arrows2D.from_fields(colors=[_DISPLACEMENT_COLOR], radii=rr.Radius.ui_points(1.5), draw_order=40.0),
             static=True,
         )
         rec.log(f"{SCENE}/line_of_centres", rr.LineStrips2D.from_fields(colors=[(120, 120, 120)], radii=thin), static=True)
@@ -471,6 +488,12 @@ class RerunSink:
         rec.log(
             f"{SCENE}/pitch_point",
             rr.Points2D.from_fields(colors=[(255, 255, 255)], radii=rr.Radius.ui_points(2.5), labels=["P"], draw_order=26.0),
+            static=True,
+        )
+        above = 1.3 * self.geometry.gear.addendum_radius
+        rec.log(
+            STATUS,
+            rr.Points2D.from_fields(positions=[[0.5 * d, above]], radii=rr.Radius.ui_points(4.0), show_labels=True),
             static=True,
         )
 
@@ -661,26 +684,25 @@ class RerunSink:
         rec.send_columns(
             f"{SCENE}/pressure_angle",
             indexes=times,
-            columns=rr.LineStrips2D.columns(
-                strips=self._angle_marks(lines),
-                labels=[text for a in lines.pressure_angle for text in ("", f"α = {math.degrees(a):.2f}°")],
-            ).partition(np.full(n, 2)),
+            columns=rr.LineStrips2D.columns(strips=self._angle_marks(lines)).partition(np.full(n, 2)),
         )
         stiffness = s[INDEX["mesh_stiffness"]]
         k_l, k_u = self.params.mesh.stiffness_one_pair, self.params.mesh.stiffness_two_pair
         two = np.abs(stiffness - k_u) < np.abs(stiffness - k_l)
         ratio = s[INDEX["contact_ratio"]]
+        colors = np.where(two[:, None], TWO_PAIR_COLOR, ONE_PAIR_COLOR).astype(np.uint8)
         rec.send_columns(
             f"{SCENE}/path_of_contact",
             indexes=times,
-            columns=rr.LineStrips2D.columns(
-                strips=np.stack((lines.contact_start, lines.contact_end), axis=1),
-                colors=np.where(two[:, None], _TWO_PAIR_COLOR, _ONE_PAIR_COLOR).astype(np.uint8),
-                labels=[
-                    f"{'two pairs' if t else 'one pair'} in contact · m_p = {m:.3f}" for t, m in zip(two, ratio)
-                ],
-            ),
+            columns=rr.LineStrips2D.columns(strips=np.stack((lines.contact_start, lines.contact_end), axis=1), colors=colors),
         )
+        scale = f"×{self.displacement_scale:g}"
+        labels = [
+            f"{'two pairs' if t else 'one pair'} in contact · m_p = {m:.3f} · α = {math.degrees(a):.2f}° · "
+            f"centre displacement {scale}"
+            for t, m, a in zip(two, ratio, lines.pressure_angle)
+        ]
+        rec.send_columns(STATUS, indexes=times, columns=rr.Points2D.columns(colors=colors, labels=labels))
         rec.send_columns(
             f"{SCENE}/pitch_point", indexes=times, columns=rr.Points2D.columns(positions=lines.pitch_point)
         )
@@ -750,6 +772,7 @@ __all__ = [
     "default_displacement_scale",
     "bucket_extrema",
     "nice_scale",
+    "rgba_u32",
     "parse_rerun_mode",
     "read_rrd",
     "rerun_mode_type",

@@ -152,15 +152,21 @@ def test_rrd_round_trip_holds_the_simulator_output(tmp_path: Path, run, backgrou
         assert np.allclose(translation[:, 1], y, rtol=0, atol=1e-8)
         angle = 2.0 * np.arctan2(quaternion[:, 2], quaternion[:, 3])
         assert np.allclose(np.angle(np.exp(1j * (angle - theta))), 0.0, atol=1e-5)
-    contact = data[f"{viewer.SCENE}/path_of_contact"]
+    # Contact state: mesh stiffness k_u means two pairs (red path of contact), k_l one (yellow).
     two_pairs = whole.data[INDEX["mesh_stiffness"], index] == params.mesh.stiffness_two_pair
-    labels = [v[0] for v in contact["LineStrips2D:labels"]]
+    assert 0 < two_pairs.sum() < len(index)
+    status = data[viewer.STATUS]
+    labels = [v[0] for v in status["Points2D:labels"]]
     assert [label.startswith("two pairs") for label in labels] == list(two_pairs)
+    alphas = whole.data[INDEX["pressure_angle"], index]
+    ratios = whole.data[INDEX["contact_ratio"], index]
+    for label, alpha, ratio in zip(labels, alphas, ratios):
+        assert f"m_p = {ratio:.3f} · α = {math.degrees(alpha):.2f}° · centre displacement ×10" in label
+    red = viewer.rgba_u32(viewer.TWO_PAIR_COLOR)
+    colors = [v[0] for v in data[f"{viewer.SCENE}/path_of_contact"]["LineStrips2D:colors"]]
+    assert [c == red for c in colors] == list(two_pairs)
     for entity in ("line_of_action", "line_of_centres", "pressure_angle", "pitch_point", "displacement"):
         assert len(data[f"{viewer.SCENE}/{entity}"][viewer.TIMELINE]) == len(index)
-    angle_labels = [v[1] for v in data[f"{viewer.SCENE}/pressure_angle"]["LineStrips2D:labels"]]
-    expected_labels = [f"α = {math.degrees(a):.2f}°" for a in whole.data[INDEX["pressure_angle"], index]]
-    assert angle_labels == expected_labels
 
 
 def test_rrd_holds_the_static_scene_and_the_blueprint(tmp_path: Path, run) -> None:  # type: ignore[no-untyped-def]
@@ -198,6 +204,7 @@ def test_saved_blueprint_names_the_views_with_units(tmp_path: Path, run) -> None
             names.update(v[0] for v in table.column("ViewBlueprint:display_name").to_pylist() if v)
     assert names == {
         f"Gear pair (m) · centre displacement ×{sink.displacement_scale:g}",
+        "Mesh zone: line of action, path of contact (m)",
         "Accelerometer at the sensor radius (m/s²)",
         "Pressure angle α (deg)",
         "Contact ratio m_p (–)",
