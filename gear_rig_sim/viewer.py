@@ -1,7 +1,8 @@
 """The Rerun viewer sink: time series and an animated 2D view of the gear pair.
 
-``rerun`` is imported only inside this module, and only when a :class:`RerunSink` is made, so
-the rest of the package (and ``gear-rig-sim --help``) runs without it.
+``rerun`` is imported only inside this module, and only when a :class:`RerunSink` is made (and
+numba only when the first block is reduced), so the rest of the package, :func:`parse_rerun_mode`
+and ``gear-rig-sim --help`` run without them.
 
 Modes (``--rerun MODE``, parsed by :func:`parse_rerun_mode`):
 
@@ -45,13 +46,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from gear_rig_sim import gear_profile as gp
-from gear_rig_sim._jit import kernel
 from gear_rig_sim.errors import GearRigError
 from gear_rig_sim.params import Parameters
 from gear_rig_sim.signals import INDEX
 
 if TYPE_CHECKING:
-    import rerun as rr
     import rerun.blueprint as rrb
 
 MODES = ("spawn", "save", "connect")
@@ -229,9 +228,11 @@ def _nanoseconds(t: np.ndarray) -> np.ndarray:
     return np.rint(t * 1e9).astype(np.int64).astype("timedelta64[ns]")
 
 
-@kernel
-def _extrema_kernel(data, rows, bucket, used, index, keep):  # type: ignore[no-untyped-def]
-    """One pass per row: index[r, b] = (first, second) of bucket b's argmin and argmax."""
+def _extrema_loops(data, rows, bucket, used, index, keep):  # type: ignore[no-untyped-def]
+    """One pass per row: index[r, b] = (first, second) of bucket b's argmin and argmax.
+
+    Compiled with the project's numba flags on first use (:func:`_extrema_kernel`).
+    """
     for r in range(rows.shape[0]):
         row = rows[r]
         for b in range(index.shape[1]):
@@ -256,6 +257,18 @@ def _extrema_kernel(data, rows, bucket, used, index, keep):  # type: ignore[no-u
     return 0
 
 
+_compiled: list[Any] = []
+
+
+def _extrema_kernel() -> Any:
+    """The compiled :func:`_extrema_loops` (numba is imported here, not with the module)."""
+    if not _compiled:
+        from gear_rig_sim._jit import kernel
+
+        _compiled.append(kernel(_extrema_loops))
+    return _compiled[0]
+
+
 def bucket_extrema(data: np.ndarray, rows: np.ndarray, bucket: int, used: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Min/max decimation: per row and bucket, the indices of the smallest and largest sample.
 
@@ -275,7 +288,7 @@ def bucket_extrema(data: np.ndarray, rows: np.ndarray, bucket: int, used: int | 
     index = np.empty((rows.shape[0], buckets, 2), dtype=np.int64)
     keep = np.empty((rows.shape[0], buckets, 2), dtype=np.bool_)
     if buckets:
-        _extrema_kernel(np.asarray(data, dtype=np.float64), rows.astype(np.int64), int(bucket), int(n), index, keep)
+        _extrema_kernel()(np.asarray(data, dtype=np.float64), rows.astype(np.int64), int(bucket), int(n), index, keep)
     return index, keep
 
 
