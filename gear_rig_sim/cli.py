@@ -50,18 +50,15 @@ def build_parser() -> argparse.ArgumentParser:
     sim.set_defaults(handler=_simulate)
 
     run = sub.add_parser("run", help="the real-time rig: ROS 2 topics, optional recording and viewer")
-    run.add_argument("--backend", choices=("auto", "rclpy", "dds"), default="auto",
-                     help="middleware: rclpy where importable, else Cyclone DDS with ROS 2 naming (default: auto)")
-    _add_config_options(run)
-    run.add_argument("--duration", type=float, metavar="S", help="stop after S simulated seconds (default: until SIGINT/SIGTERM)")
-    run.add_argument("--record", metavar="FILE.mcap", help="record every topic to a rosbag2-compatible MCAP file")
-    _add_rerun_option(run)
-    run.set_defaults(handler=_run)
+    add_run_options(run, default_backend="auto")
 
     sweep = sub.add_parser("sweep", help="a scenario's runs in parallel, one MCAP each, with a manifest")
     sweep.add_argument("scenario", type=Path, help="scenario file (YAML), e.g. config/scenarios/damping.yaml")
-    sweep.add_argument("--out", type=Path, required=True, help="output folder (resumed if it holds a manifest)")
+    sweep.add_argument("--out", required=True, help="output folder or fsspec URL, e.g. s3://bucket/runs (resumed if it holds a manifest)")
     sweep.add_argument("--workers", type=int, help="worker processes (default: one per core)")
+    sweep.add_argument("--executor", choices=("local", "dask"), default="local",
+                       help="local: processes on this machine (default); dask: a dask.distributed cluster")
+    sweep.add_argument("--scheduler", metavar="ADDRESS", help="with --executor dask: an existing scheduler, e.g. tcp://10.0.0.5:8786 (default: a LocalCluster on 127.0.0.1)")
     sweep.set_defaults(handler=_sweep)
     _add_reproduce(sub)
     return parser
@@ -106,6 +103,23 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+#: The middleware sides (gear_rig_sim.transport.base.BACKEND_CHOICES, kept here so that
+#: building the parser imports no middleware).
+BACKENDS = ("auto", "rclpy", "dds")
+
+
+def add_run_options(parser: argparse.ArgumentParser, default_backend: str) -> None:
+    """Options of the live rig, shared by ``gear-rig-sim run`` and ``gear_rig_node``."""
+    parser.add_argument("--backend", choices=BACKENDS, default=default_backend,
+                        help="middleware: rclpy, Cyclone DDS with ROS 2 naming, or auto (rclpy where "
+                        "importable) (default: %(default)s)")
+    _add_config_options(parser)
+    parser.add_argument("--duration", type=float, metavar="S", help="stop after S simulated seconds (default: until SIGINT/SIGTERM)")
+    parser.add_argument("--record", metavar="FILE.mcap", help="record every topic to a rosbag2-compatible MCAP file")
+    _add_rerun_option(parser)
+    parser.set_defaults(handler=_run, ros_args=[])
+
+
 def _add_rerun_option(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--rerun", metavar="MODE", help="stream to Rerun: spawn | save:FILE.rrd | connect[:URL] (default: off)")
 
@@ -119,6 +133,7 @@ def _viewer(params, mode: str | None):  # type: ignore[no-untyped-def]
 
 
 def _resolve_params(args: argparse.Namespace):  # type: ignore[no-untyped-def]
+    """Defaults, the --config file, --set overrides and the command's own options."""
     from gear_rig_sim.params import load_params, parse_overrides
 
     overrides = parse_overrides(args.overrides)
@@ -189,7 +204,7 @@ def _run(args: argparse.Namespace) -> int:
 
     config = str(args.config) if args.config else None
     factory = make_sinks(args.record, args.rerun, config) if (args.record or args.rerun) else None
-    run_rig(params, backend=args.backend, duration=args.duration, sink_factory=factory)
+    run_rig(params, backend=args.backend, duration=args.duration, ros_args=args.ros_args, sink_factory=factory)
     return 0
 
 
@@ -198,14 +213,17 @@ def _sweep(args: argparse.Namespace) -> int:
         raise ConfigError("--workers", f"must be at least 1 (got {args.workers})")
     from gear_rig_sim.sweep import run_sweep
 
-    result = run_sweep(args.scenario, args.out, workers=args.workers)
+    result = run_sweep(args.scenario, args.out, workers=args.workers, executor=args.executor, scheduler=args.scheduler)
     return 0 if result.ok else 1
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``gear-rig-sim`` console script."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    return dispatch(build_parser().parse_args(argv))
+
+
+def dispatch(args: argparse.Namespace) -> int:
+    """Run a parsed command; errors become one line on stderr and the exit status."""
     try:
         return int(args.handler(args))
     except ConfigError as exc:

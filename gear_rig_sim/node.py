@@ -45,9 +45,9 @@ from typing import Any, Protocol
 from gear_rig_sim import messages as msgs
 from gear_rig_sim.errors import ConfigError, GearRigError
 from gear_rig_sim.messages import TOPICS
-from gear_rig_sim.params import Parameters, default_params, load_params
+from gear_rig_sim.params import Parameters
 from gear_rig_sim.simulator import SampleBlock, Simulator, samples_in
-from gear_rig_sim.transport.base import BACKEND_CHOICES, Publisher, Transport, make_transport, resolve_backend
+from gear_rig_sim.transport.base import Publisher, Transport, make_transport, resolve_backend
 
 #: The most ticks' worth of samples one tick may compute when catching up.
 MAX_CATCHUP_TICKS = 10
@@ -474,35 +474,29 @@ def _split_ros_args(argv: Sequence[str]) -> tuple[list[str], list[str]]:
 
 
 def build_parser(prog: str = "gear_rig_node", default_backend: str = "rclpy") -> argparse.ArgumentParser:
-    """Options of the node's command line (``gear_rig_node``, ``python -m gear_rig_sim.node``)."""
+    """Options of the node's command line (``gear_rig_node``, ``python -m gear_rig_sim.node``):
+    those of ``gear-rig-sim run``, rclpy by default."""
+    from gear_rig_sim.cli import add_run_options
+
     parser = argparse.ArgumentParser(
         prog=prog,
         description="The real-time gear rig: the Newmark gear model paced to the wall clock, on ROS 2 topics.",
         epilog="Arguments from --ros-args on go to rclpy (params file, remapping).",
     )
-    parser.add_argument("--backend", choices=BACKEND_CHOICES, default=default_backend, help="middleware (default: %(default)s)")
-    parser.add_argument("--config", metavar="FILE", help="parameter file (YAML, plain or ros__parameters)")
-    parser.add_argument("--set", dest="overrides", metavar="KEY=VALUE", action="append", default=[], help="override one parameter (repeatable)")
-    parser.add_argument("--duration", type=float, metavar="S", help="stop after S simulated seconds (default: run until SIGINT/SIGTERM)")
-    parser.add_argument("--record", metavar="FILE.mcap", help="record the topics to an MCAP file")
-    parser.add_argument("--rerun", metavar="MODE", help="live view in Rerun: spawn, save:FILE.rrd, connect[:URL]")
+    add_run_options(parser, default_backend)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``gear_rig_node``: the rig on rclpy (``--backend dds`` for machines without ROS 2)."""
+    from gear_rig_sim.cli import dispatch
+
     own, ros_args = _split_ros_args(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(own)
+    args.ros_args = ros_args
     if not logging.getLogger().handlers:
         logging.basicConfig(level=logging.INFO, format="[%(levelname)s] [%(created).3f] [%(name)s]: %(message)s")
-    try:
-        params = load_params(args.config, args.overrides) if (args.config or args.overrides) else default_params()
-        factory = make_sinks(args.record, args.rerun, args.config) if (args.record or args.rerun) else None
-        run_rig(params, args.backend, args.duration, ros_args=ros_args, sink_factory=factory)
-    except GearRigError as exc:
-        print(f"gear_rig_node: {exc}", file=sys.stderr)
-        return 2
-    return 0
+    return dispatch(args)
 
 
 __all__ = [

@@ -111,3 +111,25 @@ def test_simulate_mcap_reads_back(tmp_path: Path) -> None:
     assert data.labels["case"] == "demo" and data.model == "previous"
     done = cli("simulate", "--duration", "0.01", "--out", str(out))
     assert done.returncode == 2 and "exists" in done.stderr
+
+
+def test_rig_options_are_one_set() -> None:
+    """``gear-rig-sim run`` and ``gear_rig_node`` share their options and the backend names."""
+    from gear_rig_sim.cli import BACKENDS, build_parser
+    from gear_rig_sim.node import build_parser as node_parser
+    from gear_rig_sim.transport.base import BACKEND_CHOICES
+
+    assert tuple(BACKENDS) == tuple(BACKEND_CHOICES)
+    run = build_parser().parse_args(["run", "--duration", "2", "--set", "a=1"])
+    node = node_parser().parse_args(["--duration", "2", "--set", "a=1"])
+    assert (run.backend, node.backend) == ("auto", "rclpy")
+    assert vars(run).keys() - {"command"} == vars(node).keys()
+
+
+def test_run_validates_before_starting(tmp_path: Path) -> None:
+    done = cli("run", "--backend", "dds", "--duration", "0", "--out-of-place")
+    assert done.returncode == 2
+    done = cli("run", "--backend", "dds", "--duration", "-1")
+    assert done.returncode == 2 and "--duration" in done.stderr
+    done = cli("run", "--backend", "dds", "--set", "pinion.mass=0", "--duration", "1")
+    assert done.returncode == 2 and "pinion.mass: must be positive" in done.stderr
