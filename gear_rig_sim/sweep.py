@@ -33,21 +33,25 @@ import hashlib
 import io
 import itertools
 import json
-import multiprocessing
 import os
 import re
 import signal
 import sys
+import tempfile
 import threading
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
 
 import yaml
 
 from gear_rig_sim.errors import ConfigError, GearRigError
+from gear_rig_sim.storage import Location
+
+if TYPE_CHECKING:
+    from gear_rig_sim.executors import Executor
 
 MANIFEST_JSON = "manifest.json"
 MANIFEST_CSV = "manifest.csv"
@@ -98,7 +102,7 @@ class Scenario:
 class SweepResult:
     """What :func:`run_sweep` did; ``rows`` is the manifest (one dict per run)."""
 
-    out_dir: Path
+    out_dir: Path | str  #: the output folder, or its fsspec URL
     rows: list[dict[str, Any]] = field(default_factory=list)
     skipped: int = 0  #: runs already done before this call
 
@@ -192,12 +196,8 @@ def load_scenario(path: str | Path) -> Scenario:
 # -- one run (in a worker process) -----------------------------------------------------------
 
 
-def _worker_init() -> None:
-    """Workers leave SIGINT to the parent, which stops the sweep."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def _row(spec: RunSpec, status: str, message: str = "", samples: int = 0, wall: float = 0.0) -> dict[str, Any]:
+def manifest_row(spec: RunSpec, status: str, message: str = "", samples: int = 0, wall: float = 0.0) -> dict[str, Any]:
+    """The manifest row of a run (see :data:`COLUMNS`)."""
     return {
         "name": spec.name,
         "file": spec.file,
@@ -225,7 +225,7 @@ def run_one(spec: RunSpec, out_dir: str | Path) -> dict[str, Any]:
     try:
         params = load_params(spec.base, spec.overrides)
     except ConfigError as exc:
-        return _row(spec, FAILED, f"bad parameter or override: {exc}", wall=time.perf_counter() - started)
+        return manifest_row(spec, FAILED, f"bad parameter or override: {exc}", wall=time.perf_counter() - started)
     try:
         result = record_simulation(
             params,
@@ -238,14 +238,44 @@ def run_one(spec: RunSpec, out_dir: str | Path) -> dict[str, Any]:
             catch_signals=False,
         )
     except GearRigError as exc:
-        return _row(spec, FAILED, f"{type(exc).__name__}: {exc}", wall=time.perf_counter() - started)
+        return manifest_row(spec, FAILED, f"{type(exc).__name__}: {exc}", wall=time.perf_counter() - started)
     except Exception as exc:  # noqa: BLE001 - one run's crash must not end the sweep
-        return _row(spec, FAILED, f"unexpected {type(exc).__name__}: {exc}", wall=time.perf_counter() - started)
-    return _row(spec, DONE, "", result.samples, result.wall_time)
+        return manifest_row(spec, FAILED, f"unexpected {type(exc).__name__}: {exc}", wall=time.perf_counter() - started)
+    return manifest_row(spec, DONE, "", result.samples, result.wall_time)
 
 
-def _run_packed(args: tuple[RunSpec, str]) -> dict[str, Any]:
-    return run_one(*args)
+def run_at(spec: RunSpec, location: Location) -> dict[str, Any]:
+    """Record one run into a sweep's location (what an executor runs); returns its row.
+
+    A folder gets the file directly (:func:`run_one`). For an fsspec URL the run records into
+    a local temporary folder (MCAP needs an ordinary file) and the finished file is uploaded
+    under a temporary name, then moved to its final name (:meth:`Location.publish`).
+    """
+    if not location.is_url:
+        return run_one(spec, location.folder)
+    with tempfile.TemporaryDirectory(prefix="gear_rig_sim-run-") as scratch:
+        row = run_one(spec, scratch)
+        if row["status"] != DONE:
+            return row
+        try:
+            location.publish(Path(scratch) / spec.file, spec.file)
+        except Exception as exc:  # noqa: BLE001 - fsspec backends raise many kinds
+            where = location.url(spec.file)
+            return {**row, "status": FAILED, "message": f"cannot upload to {where} ({type(exc).__name__}: {exc})"}
+    return row
+
+
+def warm_up() -> float:
+    """Compile (or load from numba's cache) the kernels and prime the serializers by recording
+    a 1 ms run into a temporary folder; returns the seconds it took. Executors call this once
+    per worker process, so no run pays it."""
+    from gear_rig_sim.params import load_params
+    from gear_rig_sim.recorder import record_simulation
+
+    started = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="gear_rig_sim-warm-") as scratch:
+        record_simulation(load_params(None, {}), Path(scratch) / "warm.mcap", 1e-3, catch_signals=False)
+    return time.perf_counter() - started
 
 
 # -- the sweep (parent process) --------------------------------------------------------------
@@ -273,15 +303,10 @@ class _Progress:
         self.stream.flush()
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
-
-
-def write_manifest(out_dir: Path, rows: list[dict[str, Any]]) -> None:
+def write_manifest(out: str | Path | Location, rows: list[dict[str, Any]]) -> None:
     """Write ``manifest.json`` and ``manifest.csv`` (labels and overrides as JSON), atomically."""
-    _write_atomic(out_dir / MANIFEST_JSON, json.dumps(rows, indent=2, sort_keys=False) + "\n")
+    location = Location.of(out)
+    location.write_text(MANIFEST_JSON, json.dumps(rows, indent=2, sort_keys=False) + "\n")
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, fieldnames=COLUMNS, lineterminator="\n")
     writer.writeheader()
@@ -290,21 +315,17 @@ def write_manifest(out_dir: Path, rows: list[dict[str, Any]]) -> None:
         flat["labels"] = json.dumps(row["labels"], sort_keys=True)
         flat["overrides"] = json.dumps(row["overrides"], sort_keys=True)
         writer.writerow(flat)
-    _write_atomic(out_dir / MANIFEST_CSV, buffer.getvalue())
+    location.write_text(MANIFEST_CSV, buffer.getvalue())
 
 
-def read_manifest(out_dir: str | Path) -> list[dict[str, Any]]:
+def read_manifest(out: str | Path | Location) -> list[dict[str, Any]]:
     """The rows of ``manifest.json`` (empty if there is none or it is unreadable)."""
+    text = Location.of(out).read_text(MANIFEST_JSON)
     try:
-        rows = json.loads((Path(out_dir) / MANIFEST_JSON).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+        rows = json.loads(text) if text is not None else []
+    except ValueError:
         return []
     return [r for r in rows if isinstance(r, dict) and "name" in r] if isinstance(rows, list) else []
-
-
-def _remove_partials(out_dir: Path) -> None:
-    for stale in out_dir.glob(".*.mcap.*.part"):
-        stale.unlink(missing_ok=True)
 
 
 @dataclass
@@ -332,42 +353,54 @@ def run_sweep(
     out_dir: str | Path,
     workers: int | None = None,
     *,
+    executor: str | Executor = "local",
+    scheduler: str | None = None,
+    retries: int = 2,
     progress: IO[str] | None = sys.stderr,
 ) -> SweepResult:
-    """Run (or resume) every run of a scenario, ``workers`` processes at a time.
+    """Run (or resume) every run of a scenario on an executor.
 
     Args:
         scenario_path: the scenario YAML file.
-        out_dir: the output folder (created if needed).
-        workers: worker processes (default: one per core, at most one per run).
+        out_dir: the output folder (created if needed), or an fsspec URL (``s3://bucket/runs``).
+        workers: parallel runs: worker processes of ``local``, or of the ``dask``
+            ``LocalCluster`` (default: one per core, at most one per run; ignored with
+            ``scheduler``).
+        executor: ``local`` (processes on this machine), ``dask`` (a dask.distributed
+            cluster), or an :class:`~gear_rig_sim.executors.Executor` instance.
+        scheduler: with ``dask``: the address of an existing scheduler (default: a
+            ``LocalCluster`` on 127.0.0.1).
+        retries: with ``dask``: how many times a run whose worker died is submitted again.
         progress: where the progress bar goes (None: no bar).
 
     Returns:
         The manifest rows; failed runs carry their reason in ``message``.
 
     Raises:
-        ConfigError: the scenario file is malformed.
+        ConfigError: the scenario file is malformed, or the executor is unknown or unavailable.
         KeyboardInterrupt: SIGINT/SIGTERM stopped the sweep (the manifest says what is done;
             run again to finish).
     """
+    from gear_rig_sim.executors import make_executor
+
     scenario = load_scenario(scenario_path)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    _remove_partials(out)
+    out = Location.of(out_dir)
+    out.prepare()
+    out.remove_partials()
     previous = {row["name"]: row for row in read_manifest(out)}
-    result = SweepResult(out)
+    result = SweepResult(out.target if out.is_url else out.folder)
     todo: list[RunSpec] = []
     for spec in scenario.runs:
         old = previous.get(spec.name)
-        final = out / spec.file
-        if final.exists() and (old is None or old.get("key") == spec.key):
-            row = old if old is not None and old.get("status") == DONE else _row(spec, DONE, "complete file found on resume")
+        final = out.exists(spec.file)
+        if final and (old is None or old.get("key") == spec.key):
+            row = old if old is not None and old.get("status") == DONE else manifest_row(spec, DONE, "complete file found on resume")
             result.rows.append(row)
             result.skipped += 1
             continue
-        if final.exists():
-            final.unlink()  # recorded from another version of the scenario
-        result.rows.append(_row(spec, PENDING))
+        if final:
+            out.remove(spec.file)  # recorded from another version of the scenario
+        result.rows.append(manifest_row(spec, PENDING))
         todo.append(spec)
     write_manifest(out, result.rows)
     position = {row["name"]: i for i, row in enumerate(result.rows)}
@@ -375,28 +408,23 @@ def run_sweep(
     bar.show(result.skipped, 0, final=not todo)
     if not todo:
         return result
-    count = workers or os.cpu_count() or 1
-    count = max(1, min(count, len(todo)))
-    context = multiprocessing.get_context("spawn")
-    pool = context.Pool(count, initializer=_worker_init)
+    count = max(1, min(workers or os.cpu_count() or 1, len(todo)))
+    runner = make_executor(executor, workers=count, scheduler=scheduler, retries=retries)
     try:
-        with _Stop():
-            for row in pool.imap_unordered(_run_packed, [(spec, str(out)) for spec in todo]):
+        with _Stop(), runner:
+            for row in runner.run(todo, out):
                 result.rows[position[row["name"]]] = row
                 write_manifest(out, result.rows)
                 bar.show(len(result.rows) - result.count(PENDING), result.count(FAILED))
-        pool.close()
     except KeyboardInterrupt:
-        pool.terminate()
-        pool.join()
-        _remove_partials(out)
+        out.remove_partials()
         for i, row in enumerate(result.rows):
             if row["status"] == PENDING:
                 result.rows[i] = {**row, "status": INTERRUPTED, "message": "sweep interrupted; run it again"}
         write_manifest(out, result.rows)
         bar.show(len(result.rows) - result.count(INTERRUPTED), result.count(FAILED), final=True)
         raise
-    pool.join()
+    out.remove_partials()  # what workers that died mid-run left (their runs were redone)
     if bar.tty:
         bar.show(len(result.rows), result.count(FAILED), final=True)
     return result
@@ -408,8 +436,11 @@ __all__ = [
     "Scenario",
     "SweepResult",
     "load_scenario",
+    "manifest_row",
     "read_manifest",
+    "run_at",
     "run_one",
     "run_sweep",
+    "warm_up",
     "write_manifest",
 ]
