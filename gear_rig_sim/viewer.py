@@ -15,9 +15,10 @@ What is logged, on the duration timeline ``sim_time`` (simulated seconds):
 
 * Time series under ``series/``: accelerometer (``accel/x|y|t|r``, m/s²), pressure angle (deg),
   contact ratio, mesh deformation (m), mesh stiffness (N/m), shaft speeds
-  (``speed/pinion|gear``, rad/s). The 50 kHz samples are reduced to ``display_rate`` buckets
-  per simulated second; each bucket logs its smallest and largest sample at their own times
-  (min/max decimation), so peaks survive and every logged point is a simulator sample.
+  (``speed/pinion|gear``, rad/s). The 50 kHz samples are reduced to ``display_rate`` points
+  per simulated second and series: buckets of ``2 / display_rate`` s each log their smallest
+  and largest sample at their own times (min/max decimation), so peaks survive and every
+  logged point is a simulator sample.
   Everything is sent with ``send_columns`` in batches: at most ``latency`` wall-clock seconds
   or ``max_batch`` simulated seconds apart, so a live rig sees its data a tenth of a second
   later and a fast batch run makes few, large batches.
@@ -58,7 +59,7 @@ DEFAULT_URL = "rerun+http://127.0.0.1:9876/proxy"
 TIMELINE = "sim_time"
 APPLICATION_ID = "gear_rig_sim"
 
-#: Default series rate: min/max buckets per simulated second (each gives up to 2 points).
+#: Default series rate: points per simulated second and series (min/max pairs of 1 ms buckets).
 DEFAULT_DISPLAY_RATE = 2000.0
 #: Default rate of the 2D view: frames per simulated second.
 DEFAULT_FRAME_RATE = 60.0
@@ -353,8 +354,9 @@ class RerunSink:
     Args:
         params: the run's parameters (geometry, k_l and k_u, sample rate).
         mode: a :class:`RerunMode` or its text (see :func:`parse_rerun_mode`).
-        display_rate: min/max buckets per simulated second for the time series, Hz (each
-            bucket logs up to two samples); at or above the sample rate every sample is logged.
+        display_rate: points per simulated second of each time series, Hz: buckets of
+            ``2 / display_rate`` s give their smallest and largest sample (one if they are the
+            same); at or above half the sample rate every sample is logged.
         frame_rate: frames of the 2D view per simulated second, Hz.
         displacement_scale: magnification of the centre-displacement arrows (default:
             :func:`default_displacement_scale`).
@@ -394,8 +396,10 @@ class RerunSink:
         self.latency = float(latency)
         self.max_batch = float(max_batch)
         self.display_rate = float(display_rate)
-        #: Samples per min/max bucket of the time series.
-        self.bucket = max(1, int(round(params.output.sample_rate / display_rate)))
+        #: Samples per min/max bucket of the time series (two points per bucket).
+        self.bucket = max(1, int(round(2.0 * params.output.sample_rate / display_rate)))
+        if self.bucket == 2:
+            self.bucket = 1  # a min/max pair of two samples is both samples
         self.displacement_scale = (
             default_displacement_scale(params) if displacement_scale is None else float(displacement_scale)
         )

@@ -116,10 +116,10 @@ def test_rrd_round_trip_holds_the_simulator_output(tmp_path: Path, run, backgrou
     t_ns = np.rint(whole.t * 1e9).astype(np.int64)
     sample_of = {int(ns): i for i, ns in enumerate(t_ns)}
 
-    # Every series: each logged point is a simulator sample at its own time; each 25-sample
-    # bucket (2 kHz at 50 kHz) contributes its smallest and its largest sample.
-    bucket = round(params.output.sample_rate / viewer.DEFAULT_DISPLAY_RATE)
-    assert sink.bucket == bucket == 25
+    # Every series: each logged point is a simulator sample at its own time; each 50-sample
+    # bucket (2000 points/s as min/max pairs, at 50 kHz) gives its smallest and largest sample.
+    bucket = round(2 * params.output.sample_rate / viewer.DEFAULT_DISPLAY_RATE)
+    assert sink.bucket == bucket == 50
     total = 0
     for spec in viewer.SERIES:
         columns = data[spec.entity]
@@ -212,3 +212,16 @@ def test_saved_blueprint_names_the_views_with_units(tmp_path: Path, run) -> None
         "Mesh stiffness k_m (N/m)",
         "Shaft speeds (rad/s)",
     }
+
+
+def test_full_display_rate_logs_every_sample(tmp_path: Path, run) -> None:  # type: ignore[no-untyped-def]
+    whole, blocks = run
+    path = tmp_path / "all.rrd"
+    with viewer.RerunSink(default_params(), f"save:{path}", display_rate=50000.0, background=False) as sink:
+        for block in blocks[:3]:
+            sink.write(block)
+    assert sink.bucket == 1
+    n = sum(len(b) for b in blocks[:3])
+    data = viewer.read_rrd(path)
+    values = [v[0] for v in data["series/accel/t"]["Scalars:scalars"]]
+    assert values == list(whole.data[INDEX["accel_t"], :n])
