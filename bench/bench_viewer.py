@@ -3,10 +3,11 @@
 Usage: ``python bench/bench_viewer.py [--duration S] [--block N] [--display-rate HZ]
 [--frame-rate HZ] [--repeat K]``
 
-1. Batch run: the same simulation (``Simulator.advance`` in blocks of ``--block`` samples) with
-   and without a :class:`~gear_rig_sim.viewer.RerunSink` saving to a temporary ``.rrd``
-   (sink creation and close included), alternated ``--repeat`` times; the ratio of the best
-   times (and of the medians) is the overhead. Target: under 1.20 at the default display rate.
+1. Batch run: the run of ``gear-rig-sim simulate`` (``Simulator.run(duration, on_block=...)``,
+   in the simulator's own chunks unless ``--block`` is given) with and without a
+   :class:`~gear_rig_sim.viewer.RerunSink` saving to a temporary ``.rrd`` (sink creation and
+   close included), alternated ``--repeat`` times; the ratio of the best times (and of the
+   medians) is the overhead. Target: under 1.20 at the default display rate.
 2. Sink throughput: pre-computed blocks pushed through the sink alone, in samples/s.
 3. Live rig: one tick per 1/rig.tick_rate s of simulated time (advance + write, no sleeping);
    the tick cost against its wall-clock budget says whether ``run`` keeps real time.
@@ -34,24 +35,25 @@ def _blocks(total: int, block: int) -> list[int]:
     return [min(block, total - i) for i in range(0, total, block)]
 
 
-def batch_run(params, sizes: list[int], sink_args: dict | None, path: Path) -> tuple[float, RerunSink | None]:  # type: ignore[no-untyped-def]
-    """Wall time of one run; with a sink when ``sink_args`` is given."""
+def batch_run(  # type: ignore[no-untyped-def]
+    params, duration: float, block: int | None, sink_args: dict | None, path: Path
+) -> tuple[float, RerunSink | None]:
+    """Wall time of one ``simulate``-like run; with a sink when ``sink_args`` is given."""
     sim = Simulator(params)
     start = time.perf_counter()
     sink = RerunSink(params, f"save:{path}", **sink_args) if sink_args is not None else None
-    for n in sizes:
-        block = sim.advance(n)
+    try:
+        sim.run(duration, chunk_samples=block, on_block=sink.write if sink is not None else None)
+    finally:
         if sink is not None:
-            sink.write(block)
-    if sink is not None:
-        sink.close()
+            sink.close()
     return time.perf_counter() - start, sink
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=5.0, help="simulated seconds per run (default 5)")
-    parser.add_argument("--block", type=int, default=2500, help="samples per advance/write (default 2500 = 0.05 s)")
+    parser.add_argument("--block", type=int, default=None, help="samples per chunk (default: the simulator's, 5e5 steps)")
     parser.add_argument("--display-rate", type=float, default=DEFAULT_DISPLAY_RATE, help="series buckets per simulated second")
     parser.add_argument("--frame-rate", type=float, default=DEFAULT_FRAME_RATE, help="2D frames per simulated second")
     parser.add_argument("--repeat", type=int, default=5, help="alternated runs with and without the viewer")
@@ -59,17 +61,17 @@ def main(argv: list[str] | None = None) -> int:
 
     params = default_params()
     total = int(round(args.duration * params.output.sample_rate))
-    sizes = _blocks(total, args.block)
+    sizes = _blocks(total, args.block or 2500)
     sink_args = {"display_rate": args.display_rate, "frame_rate": args.frame_rate}
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "bench.rrd"
-        batch_run(params, _blocks(5000, args.block), sink_args, path)  # compile kernels, import rerun
+        batch_run(params, 0.1, args.block, sink_args, path)  # compile kernels, import rerun
         base_times: list[float] = []
         view_times: list[float] = []
         sink: RerunSink | None = None
         for _ in range(args.repeat):
-            base_times.append(batch_run(params, sizes, None, path)[0])
-            elapsed, sink = batch_run(params, sizes, sink_args, path)
+            base_times.append(batch_run(params, args.duration, args.block, None, path)[0])
+            elapsed, sink = batch_run(params, args.duration, args.block, sink_args, path)
             view_times.append(elapsed)
         assert sink is not None
         size = path.stat().st_size
@@ -100,16 +102,19 @@ def main(argv: list[str] | None = None) -> int:
     ratio_best = view / base
     ratio_median = statistics.median(view_times) / statistics.median(base_times)
     budget = 1.0 / params.rig.tick_rate
+    chunks = f"chunks of {args.block} samples" if args.block else "the simulator's chunks"
     print(f"run: {args.duration:g} s simulated, {total} samples at {params.output.sample_rate:g} Hz, "
-          f"blocks of {args.block}, display rate {args.display_rate:g} Hz, {args.frame_rate:g} frames/s")
+          f"{chunks}, display rate {args.display_rate:g} points/s per series, {args.frame_rate:g} frames/s")
     print(f"logged per run: {sink.points_out} series points, {sink.frames_out} frames, .rrd {size / 1e6:.2f} MB")
     print(f"batch run without viewer: best {base:.3f} s, median {statistics.median(base_times):.3f} s")
     print(f"batch run with viewer:    best {view:.3f} s, median {statistics.median(view_times):.3f} s")
     verdict = "meets" if ratio_best < 1.2 else "misses"
     print(f"overhead ratio: best {ratio_best:.3f}, median {ratio_median:.3f} ({verdict} the < 1.20 target)")
-    print(f"viewer cost: {1e3 * (view - base) / args.duration:.1f} ms per simulated second; "
-          f"samples logged {total / max(view - base, 1e-9):.3g}/s in the batch run")
-    print(f"sink alone: {max(throughput):.3g} samples/s ({max(throughput) / params.output.sample_rate:.0f}x real time)")
+    cost = max(view - base, 1e-9)
+    print(f"viewer cost: {1e3 * (view - base) / args.duration:.1f} ms per simulated second; in the batch run "
+          f"{total / cost:.3g} samples/s taken in, {sink.points_out / cost:.3g} series points/s logged")
+    print(f"sink alone (blocks of 2500): {max(throughput):.3g} samples/s taken in "
+          f"({max(throughput) / params.output.sample_rate:.0f}x real time)")
     print(f"live ticks ({tick_samples} samples, budget {budget * 1e3:.1f} ms): mean {costs.mean() * 1e3:.2f} ms, "
           f"p99 {np.percentile(costs, 99) * 1e3:.2f} ms, max {costs.max() * 1e3:.2f} ms "
           f"({'keeps' if np.percentile(costs, 99) < budget else 'does not keep'} real time)")

@@ -294,7 +294,8 @@ def bucket_extrema(data: np.ndarray, rows: np.ndarray, bucket: int, used: int | 
 
 
 def blueprint(params: Parameters, displacement_scale: float, plot_window: float = DEFAULT_PLOT_WINDOW) -> rrb.Blueprint:
-    """The default layout: the gear pair with the accelerometer below it, the mesh on the right."""
+    """The default layout: the gear pair and a close-up of the mesh zone over the accelerometer
+    on the left; pressure angle, contact ratio, mesh deformation and stiffness, speeds on the right."""
     import rerun.blueprint as rrb
 
     d = params.mesh.center_distance
@@ -748,7 +749,8 @@ def read_rrd(path: str | Path) -> dict[str, dict[str, Sequence[Any]]]:
     """Read a recording back through Rerun's own reader: entity → column name → values.
 
     Every non-static chunk of the first recording is converted to Arrow; columns of one entity
-    are concatenated over its chunks, sorted by ``sim_time`` (nanoseconds as int).
+    are concatenated over its chunks (each chunk of an entity carries the same components, as
+    this sink logs them), sorted by ``sim_time`` (nanoseconds as int).
     """
     from rerun.chunk import RrdReader
 
