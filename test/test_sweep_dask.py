@@ -7,6 +7,8 @@ from __future__ import annotations
 import logging
 import os
 import signal
+import subprocess
+import sys
 import textwrap
 import threading
 import time
@@ -139,6 +141,46 @@ def test_a_worker_killed_mid_run_is_retried_without_partial_files(tmp_path: Path
     ds = dataset.load(out / "long.mcap")
     assert ds.complete and len(ds) == rows["long"]["samples"] == 1000
     assert ds.parameters["integrator.dt"] == 5.0e-8
+
+
+_CLIENT_SCRIPT = textwrap.dedent(
+    """
+    import sys
+    from gear_rig_sim.sweep import run_sweep
+    if __name__ == "__main__":
+        run_sweep(sys.argv[1], sys.argv[2], workers=2, executor="dask", progress=None)
+    """
+)
+
+
+def test_a_second_client_resumes_after_the_first_died(tmp_path: Path, cluster: Any) -> None:
+    body = "name: resume\nduration: 1.0\nset: {output.sample_rate: 5000.0}\nruns:\n"
+    body += "".join(f"  - {{name: r{i}, set: {{load.drive_torque: {20 + i}.0}}}}\n" for i in range(6))
+    scenario = _scenario(tmp_path, body)
+    script = tmp_path / "client.py"
+    script.write_text(_CLIENT_SCRIPT)
+    out = tmp_path / "out"
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1]))
+    proc = subprocess.Popen([sys.executable, str(script), str(scenario), str(out)], env=env, start_new_session=True)
+    try:
+        end = time.monotonic() + 90.0
+        while not any(row["status"] == DONE for row in read_manifest(out)):
+            assert proc.poll() is None and time.monotonic() < end, "the first client made no progress"
+            time.sleep(0.02)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)  # the client, its LocalCluster and its workers
+        proc.wait(timeout=10)
+    first = {row["name"]: row["status"] for row in read_manifest(out)}
+    assert DONE in first.values() and set(first.values()) != {DONE}
+    finished = {p.name: p.stat().st_mtime_ns for p in out.glob("*.mcap")}
+    result = run_sweep(scenario, out, executor="dask", scheduler=cluster.scheduler_address, progress=None)
+    assert result.ok and result.skipped >= len(finished) >= 1
+    assert all((out / name).stat().st_mtime_ns == stamp for name, stamp in finished.items())  # not redone
+    assert sorted(p.name for p in out.glob("*.mcap")) == [f"r{i}.mcap" for i in range(6)]
+    assert not list(out.glob(PARTIAL_GLOB))
+    assert [dataset.load(out / f"r{i}.mcap", lazy=True).parameters["load.drive_torque"] for i in range(6)] == [
+        20.0 + i for i in range(6)
+    ]
 
 
 def test_retries_are_bounded(tmp_path: Path) -> None:
