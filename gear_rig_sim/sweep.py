@@ -24,6 +24,11 @@ samples, wall time), rewritten atomically after every run. A run is written unde
 name and renamed when complete, so a final name always holds a complete file; restarting a
 sweep skips the runs whose file exists (and whose spec is unchanged) and removes stale
 temporary files. A run whose overrides are invalid fails alone, with the reason in the manifest.
+
+Where the runs execute is an executor (:mod:`gear_rig_sim.executors`): ``local`` (the process
+pool above, the default) or ``dask`` (one task per run on a dask.distributed cluster,
+:mod:`gear_rig_sim.dask_executor`); the output may also be an fsspec URL
+(:mod:`gear_rig_sim.storage`). Either way the manifest is written here, by the client only.
 """
 
 from __future__ import annotations
