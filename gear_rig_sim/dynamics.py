@@ -43,8 +43,9 @@ from __future__ import annotations
 import math
 
 from gear_rig_sim._jit import inline_kernel, kernel
+from gear_rig_sim.faults import DRIVE_FLANK, SEPARATED, contact_force, faulty_mesh_stiffness
 from gear_rig_sim.geometry import contact_ratio, mesh_geometry
-from gear_rig_sim.mesh import crossing_fraction, mesh_phase, mesh_stiffness, phase_at
+from gear_rig_sim.mesh import crossing_fraction, mesh_cycle, mesh_phase, mesh_stiffness, phase_at
 
 # --- constants vector (SI; C_PHASE = N1/2π cycles per rad, C_INV_PB = 1/p_b) -------------------------------------------------------------
 (
@@ -52,18 +53,23 @@ from gear_rig_sim.mesh import crossing_fraction, mesh_phase, mesh_stiffness, pha
     C_M2, C_I2, C_E2, C_K2, C_C2, C_CT2, C_R2, C_TEETH2,
     C_D, C_RB, C_INV_PB, C_PATH, C_KL, C_KU, C_CM, C_RS,
     C_DT, C_BETA, C_GAMMA, C_TOL, C_MAXIT, C_COSA0, C_SINA0,
-) = range(31)
-N_CONSTANTS = 31
+    C_FAULT, C_F_TOOTH, C_F_TEETH, C_F_REDUCTION, C_F_ERROR, C_BACKLASH, C_BL_WIDTH,
+) = range(38)
+N_CONSTANTS = 38
+#: C_FAULT, C_BACKLASH: 1.0 switches on a tooth fault / contact loss (gear_rig_sim.faults),
+#: 0.0 (the default) keeps the paper's model on its own code path.
 
 # --- state vector ------------------------------------------------------------------------
 #: q = (x1, y1, θ1, x2, y2, θ2) at S_Q (θ as the hi part of a compensated sum), q̇ at S_V,
 #: q̈ at S_A; then the lo parts of θ1, θ2, u = R1 θ1 + R2 θ2 (m), the mesh stiffness of the
 #: last step (N/m), the running counts of Newton iterations and of steps, the largest
 #: relative first correction that the last measured contraction rate lets a step accept, and
-#: the contact ratio at the end of the last step (0: not known yet).
+#: the contact ratio at the end of the last step (0: not known yet), and the profile-error
+#: force k_e of the last step (N; zero without a fault, gear_rig_sim.faults).
 S_Q, S_V, S_A = 0, 6, 12
 S_TH1_LO, S_TH2_LO, S_U, S_KM, S_ITERS, S_STEPS, S_ACCEPT, S_MP = 18, 19, 20, 21, 22, 23, 24, 25
-N_STATE = 26
+S_KE = 26
+N_STATE = 27
 #: Every this many steps the iteration is run at least twice to re-measure its contraction rate.
 RATE_CHECK_INTERVAL = 32
 #: A first correction larger than this (relative) is always verified by a second residual.
@@ -79,7 +85,9 @@ OK, NOT_CONVERGED, BAD_GEOMETRY, NOT_FINITE = 0, 1, 2, 3
 OUT_T, OUT_Q, OUT_V = 0, 1, 7
 OUT_ACC_X, OUT_ACC_Y, OUT_ACC_T, OUT_ACC_R = 13, 14, 15, 16
 OUT_ALPHA, OUT_MP, OUT_DELTA, OUT_KM, OUT_FORCE = 17, 18, 19, 20, 21
-N_OUT = 22
+OUT_CONTACT = 22
+#: Rows the kernel writes; the rows after them (signals.CHANNELS) are the sensor stage's.
+N_OUT = 23
 
 
 @inline_kernel
@@ -121,6 +129,11 @@ def newmark_steps(st, c, model, torque, dt, n_steps):  # type: ignore[no-untyped
     no_ecc = e1 == 0.0 and e2 == 0.0
     ia1_dt, is1_dt = _block_inverse(m1 + gamma * dt * c1 + beta * dt * dt * k1, 0.0, 0.0, j1 + gamma * dt * ct1)
     ia2_dt, is2_dt = _block_inverse(m2 + gamma * dt * c2 + beta * dt * dt * k2, 0.0, 0.0, j2 + gamma * dt * ct2)
+    faulty = c[C_FAULT] != 0.0
+    backlash = c[C_BACKLASH] != 0.0
+    f_tooth, f_teeth, f_red, f_err, bl = c[C_F_TOOTH], c[C_F_TEETH], c[C_F_REDUCTION], c[C_F_ERROR], c[C_BL_WIDTH]
+    split = kl != ku or faulty
+    ke = cycle0 = 0.0
     for _ in range(n_steps):
         left = dt  # time still to cover in this step, s
         first = True
@@ -131,7 +144,10 @@ def newmark_steps(st, c, model, torque, dt, n_steps):  # type: ignore[no-untyped
             u0 = st[S_U]
             v0, v1, v2, v3, v4, v5 = st[6], st[7], st[8], st[9], st[10], st[11]
             a0, a1_, a2_, a3, a4, a5 = st[12], st[13], st[14], st[15], st[16], st[17]
-            phase0 = mesh_phase(t1, st[S_TH1_LO], cycles_per_rad)
+            if faulty:
+                cycle0, phase0 = mesh_cycle(t1, st[S_TH1_LO], cycles_per_rad)
+            else:
+                phase0 = mesh_phase(t1, st[S_TH1_LO], cycles_per_rad)
             hs = left
             # Predicted rotation (a' = a) and the contact change it may cross. Far from a
             # change (by more than the phase a step sweeps plus CONTACT_RATIO_DRIFT) the last
@@ -148,7 +164,10 @@ def newmark_steps(st, c, model, torque, dt, n_steps):  # type: ignore[no-untyped
                 if not math.isfinite(ell_p):
                     return BAD_GEOMETRY
                 m_p = contact_ratio(ell_p, c[C_PATH], c[C_INV_PB])
-            frac = crossing_fraction(phase0, dphase, m_p) if kl != ku else 1.0
+            frac = crossing_fraction(phase0, dphase, m_p) if split else 1.0
+            # The stiffness of this part: at its mid-phase, or (a part ending at a crossing)
+            # at its start; a faulty tooth changes it only at the changes of contact.
+            at = 0.5 * dphase
             if restart:
                 # At a change of contact the acceleration jumps (q and q̇ do not): re-solve it
                 # with the new stiffness by a pass of zero length before going on.
@@ -159,8 +178,11 @@ def newmark_steps(st, c, model, torque, dt, n_steps):  # type: ignore[no-untyped
                 hs = left * frac  # end this part at the crossing ...
                 km = mesh_stiffness(phase0, m_p, kl, ku)  # ... with the stiffness before it
                 restart = True
+                at = 0.0
             else:
                 km = mesh_stiffness(phase_at(phase0, 0.5 * dphase), m_p, kl, ku)
+            if faulty:
+                km, ke = faulty_mesh_stiffness(phase0 + at, cycle0, m_p, kl, ku, f_tooth, f_teeth, f_red, f_err)
             left -= hs
 
             # Newmark: q' = q + h + βΔt² a',  v' = w + γΔt a'  with
@@ -200,7 +222,12 @@ def newmark_steps(st, c, model, torque, dt, n_steps):  # type: ignore[no-untyped
             g0, g1, g2, g3, g4, g5 = -gx, -gy, r1, gx, gy, r2
             z0, z1, z2 = _solve_block(ia1, is1, bb1, cc1, g0, g1, g2)
             z3, z4, z5 = _solve_block(ia2, is2, bb2, cc2, g3, g4, g5)
-            sm_denom = smesh / (1.0 + smesh * (g0 * z0 + g1 * z1 + g2 * z2 + g3 * z3 + g4 * z4 + g5 * z5))
+            gz = g0 * z0 + g1 * z1 + g2 * z2 + g3 * z3 + g4 * z4 + g5 * z5
+            touching = True  # the tangent's contact: with the mesh term or (separated) without
+            if backlash and contact_force(delta, 0.0, km, ke, cm, bl)[1] == SEPARATED:
+                touching = False
+                smesh = 0.0
+            sm_denom = smesh / (1.0 + smesh * gz)
 
             check = int(st[S_STEPS]) % RATE_CHECK_INTERVAL != 0  # False: verify with a 2nd residual
             last = 1.0
@@ -220,7 +247,16 @@ def newmark_steps(st, c, model, torque, dt, n_steps):  # type: ignore[no-untyped
                 vx1, vy1, vt1 = w0 + gdt * b0, w1 + gdt * b1, w2 + gdt * b2
                 vx2, vy2, vt2 = w3 + gdt * b3, w4 + gdt * b4, w5 + gdt * b5
                 ddelta = gx * (vx2 - vx1) + gy * (vy2 - vy1) + r1 * vt1 + r2 * vt2
-                force = km * delta + cm * ddelta  # mesh force k_m δ + c_m δ̇, N
+                if backlash:
+                    force, state = contact_force(delta, ddelta, km, ke, cm, bl)
+                    if (state != SEPARATED) != touching:  # the contact changed: so does the tangent
+                        touching = not touching
+                        smesh = gdt * cm + bdt2 * km if touching else 0.0
+                        sm_denom = smesh / (1.0 + smesh * gz)
+                elif faulty:
+                    force = km * delta - ke + cm * ddelta  # Σ k_i (δ - e_i) + c_m δ̇, N
+                else:
+                    force = km * delta + cm * ddelta  # mesh force k_m δ + c_m δ̇, N
                 # Residuals of eqs. 13-18 (typos corrected, see the module docstring); δ,x1 = -gx.
                 res0 = m1 * (b0 - e1 * (b2 * s1 + vt1 * vt1 * co1)) + c1 * vx1 + k1 * qx1 - force * gx
                 res1 = m1 * (b1 + e1 * (b2 * co1 - vt1 * vt1 * s1)) + c1 * vy1 + k1 * qy1 - force * gy
@@ -288,6 +324,8 @@ def newmark_steps(st, c, model, torque, dt, n_steps):  # type: ignore[no-untyped
             st[9], st[10], st[11] = w3 + gdt * b3, w4 + gdt * b4, w5 + gdt * b5
             st[12], st[13], st[14], st[15], st[16], st[17] = b0, b1, b2, b3, b4, b5
             st[S_KM] = km
+            if faulty:
+                st[S_KE] = ke
             st[S_MP] = contact_ratio(ell, c[C_PATH], c[C_INV_PB])
             st[S_ITERS] += it
             st[S_STEPS] += 1
@@ -324,7 +362,16 @@ def write_sample(st, c, model, out, col, t):  # type: ignore[no-untyped-def]
     out[OUT_MP, col] = contact_ratio(ell, c[C_PATH], c[C_INV_PB])
     out[OUT_DELTA, col] = delta
     out[OUT_KM, col] = km
-    out[OUT_FORCE, col] = km * delta + c[C_CM] * ddelta
+    if c[C_BACKLASH] != 0.0:
+        force, state = contact_force(delta, ddelta, km, st[S_KE], c[C_CM], c[C_BL_WIDTH])
+        out[OUT_FORCE, col] = force
+        out[OUT_CONTACT, col] = state
+    elif c[C_FAULT] != 0.0:
+        out[OUT_FORCE, col] = km * delta - st[S_KE] + c[C_CM] * ddelta
+        out[OUT_CONTACT, col] = DRIVE_FLANK
+    else:
+        out[OUT_FORCE, col] = km * delta + c[C_CM] * ddelta
+        out[OUT_CONTACT, col] = DRIVE_FLANK
 
 
 @kernel

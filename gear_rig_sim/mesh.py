@@ -35,6 +35,19 @@ def mesh_phase(theta1_hi, theta1_lo, cycles_per_rad):  # type: ignore[no-untyped
 
 
 @inline_kernel
+def mesh_cycle(theta1_hi, theta1_lo, cycles_per_rad):  # type: ignore[no-untyped-def]
+    """(n, phase): the index n = ⌊N1 θ1 / 2π⌋ of the mesh cycle (a whole float) and the phase
+    in it, in [0, 1), of θ1 = hi + lo (rad); the phase equals :func:`mesh_phase`'s."""
+    scale = cycles_per_rad
+    p = theta1_hi * scale
+    n = math.floor(p)
+    p -= n
+    p += theta1_lo * scale
+    whole = math.floor(p)
+    return n + whole, p - whole
+
+
+@inline_kernel
 def mesh_stiffness(phase, m_p, k_one, k_two):  # type: ignore[no-untyped-def]
     """Square-wave mesh stiffness (N/m) at a mesh phase in [0, 1) for contact ratio m_p.
 
@@ -44,7 +57,6 @@ def mesh_stiffness(phase, m_p, k_one, k_two):  # type: ignore[no-untyped-def]
     if phase < m_p - 1.0:
         return k_two
     return k_one
-
 
 
 @inline_kernel

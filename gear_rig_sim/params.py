@@ -24,6 +24,8 @@ from gear_rig_sim.errors import ConfigError
 
 MODELS = ("new", "previous", "torsional")
 INITIAL_STATES = ("rest", "steady")
+FAULT_TYPES = ("none", "crack", "chip", "pitting")
+FAULT_WHEELS = ("pinion", "gear")
 
 
 @dataclass(frozen=True)
@@ -33,7 +35,7 @@ class Spec:
     default: Any
     unit: str
     doc: str
-    rule: str = "finite"  # finite | positive | nonnegative | choice | bool | int>=N
+    rule: str = "finite"  # finite | positive | nonnegative | fraction | choice | bool | int>=N
 
 
 _TABLE = "paper Table 1"
@@ -79,9 +81,24 @@ SCHEMA: dict[str, Spec] = {
     "rig.tick_rate": Spec(100.0, "Hz", "rate at which the live rig advances the model", "positive"),
     "rig.publish_rate": Spec(100.0, "Hz", "rate of the per-quantity topics", "positive"),
     "rig.publish_clock": Spec(True, "", "publish /clock with the simulation time", "bool"),
+    # --- faults and sensor realism (issue 7; all off by default, docs/faults.md) ---------
+    "fault.type": Spec("none", "", "tooth fault: none | crack | chip | pitting (docs/faults.md)", "choice"),
+    "fault.wheel": Spec("pinion", "", "wheel carrying the faulty tooth: pinion | gear", "choice"),
+    "fault.tooth": Spec(0, "", "index of the faulty tooth (tooth n meshes in mesh cycles n, n+N, ...)", "int>=0"),
+    "fault.severity": Spec(0.0, "", "crack: depth as a fraction of the depth that reaches the centre line; chip: lost fraction of the face width", "fraction"),
+    "fault.profile_error": Spec(0.0, "m", "pitting/wear: material removed from the faulty flank along the line of action (e of eq. 5)", "nonnegative"),
+    "backlash.enabled": Spec(False, "", "contact loss: no tensile mesh force, back-flank contact beyond the backlash", "bool"),
+    "backlash.width": Spec(1.0e-4, "m", "circumferential backlash along the line of action", "nonnegative"),
+    "sensor.noise_density": Spec(0.0, "m/s^2/sqrt(Hz)", "accelerometer white-noise density (one-sided)", "nonnegative"),
+    "sensor.seed": Spec(0, "", "seed of the noise generator (numpy PCG64)", "int>=0"),
+    "sensor.oversampling": Spec(1, "", "internal samples per output sample; > 1 adds an anti-alias FIR and decimation", "int>=1"),
+    "tooth.face_width": Spec(0.01, "m", "face width L (not in the paper; used by the tooth-stiffness model)", "positive"),
+    "tooth.youngs_modulus": Spec(2.1e11, "Pa", "Young's modulus E (paper section 4, case 2)", "positive"),
+    "tooth.poisson_ratio": Spec(0.3, "", "Poisson's ratio nu (steel)", "fraction"),
+    "tooth.rim_ratio": Spec(2.0, "", "root radius over bore radius, h_f of Sainsot's fillet-foundation fit", "positive"),
 }
 
-_CHOICES = {"model": MODELS, "initial.state": INITIAL_STATES}
+_CHOICES = {"model": MODELS, "initial.state": INITIAL_STATES, "fault.type": FAULT_TYPES, "fault.wheel": FAULT_WHEELS}
 
 #: The paper's values (Table 1 and section 4 text) as a flat mapping of dotted names.
 PAPER_TABLE_1: dict[str, Any] = {key: spec.default for key, spec in SCHEMA.items()}
@@ -122,6 +139,37 @@ class Load:
 @dataclass(frozen=True)
 class Sensor:
     radius: float  #: m
+    noise_density: float  #: (m/s^2)/sqrt(Hz), one-sided
+    seed: int
+    oversampling: int  #: internal samples per output sample
+
+
+@dataclass(frozen=True)
+class Fault:
+    """A localized tooth fault (docs/faults.md); ``type == "none"`` is the paper's healthy pair."""
+
+    type: str
+    wheel: str
+    tooth: int
+    severity: float  #: crack depth fraction or lost face-width fraction
+    profile_error: float  #: m
+
+
+@dataclass(frozen=True)
+class Backlash:
+    enabled: bool
+    width: float  #: m, along the line of action
+
+
+@dataclass(frozen=True)
+class Tooth:
+    """Tooth face width and material for :mod:`gear_rig_sim.tooth_stiffness` (the module and
+    pressure angle follow from the centre distance, tooth numbers and base radii)."""
+
+    face_width: float  #: m
+    youngs_modulus: float  #: Pa
+    poisson_ratio: float
+    rim_ratio: float  #: root radius / bore radius
 
 
 @dataclass(frozen=True)
@@ -167,6 +215,9 @@ class Parameters:
     output: Output
     initial: Initial
     rig: Rig
+    fault: Fault
+    backlash: Backlash
+    tooth: Tooth
 
     @property
     def decimation(self) -> int:
@@ -260,6 +311,8 @@ def _coerce(key: str, raw: Any) -> Any:
         raise ConfigError(key, f"must be positive (got {value:g}{unit})")
     if rule == "nonnegative" and value < 0.0:
         raise ConfigError(key, f"must not be negative (got {value:g}{unit})")
+    if rule == "fraction" and not 0.0 <= value < 1.0:
+        raise ConfigError(key, f"must lie in [0, 1) (got {value:g})")
     return value
 
 
@@ -313,6 +366,14 @@ def _check_physics(p: Parameters) -> None:
             "output.sample_rate",
             f"the sample period must be a whole number of time steps (1/(rate*dt) = {steps:.6g})",
         )
+    if p.decimation % p.sensor.oversampling != 0:
+        raise ConfigError(
+            "sensor.oversampling",
+            f"{p.sensor.oversampling} does not divide the {p.decimation} time steps of one output sample",
+        )
+    wheel_teeth = p.pinion.teeth if p.fault.wheel == "pinion" else p.gear.teeth
+    if p.fault.tooth >= wheel_teeth:
+        raise ConfigError("fault.tooth", f"{p.fault.tooth} is not a tooth of the {p.fault.wheel} (0 to {wheel_teeth - 1})")
 
 
 def from_flat(values: Mapping[str, Any]) -> Parameters:
@@ -335,6 +396,9 @@ def from_flat(values: Mapping[str, Any]) -> Parameters:
         "output": Output(**sections["output"]),
         "initial": Initial(**sections["initial"]),
         "rig": Rig(**sections["rig"]),
+        "fault": Fault(**sections["fault"]),
+        "backlash": Backlash(**sections["backlash"]),
+        "tooth": Tooth(**sections["tooth"]),
     }
     params = Parameters(model=checked["model"], **built)
     _check_physics(params)
@@ -424,8 +488,11 @@ __all__ = [
     "Mesh",
     "Output",
     "Parameters",
+    "Backlash",
+    "Fault",
     "Rig",
     "Sensor",
+    "Tooth",
     "default_params",
     "flatten",
     "from_flat",

@@ -1,7 +1,8 @@
 """Output channels: names, units and order of one output sample (the DESIGN.md contract).
 
 A sample block is an array of shape ``(len(CHANNELS), n_samples)``: one row per channel, in
-this order, SI units and radians. The same order is the CSV header, the NPZ keys, the label of
+this order, SI units and radians (the first 22 are the DESIGN.md contract; later channels are
+appended at the end). The same order is the CSV header, the NPZ keys, the label of
 ``~/signals`` dim[0] and the MCAP dataset columns.
 """
 
@@ -31,6 +32,11 @@ CHANNEL_UNITS: dict[str, str] = {
     "mesh_deformation": "m",
     "mesh_stiffness": "N/m",
     "mesh_force": "N",
+    # Issue 7 (after the DESIGN.md contract's 22): contact state of the mesh (1 drive flank,
+    # 0 separated, -1 back flank; always 1 without backlash) and the once-per-revolution
+    # tachometer (1 in the first sample after the pinion passes θ1 = 2πk, else 0).
+    "contact_state": "",
+    "tachometer": "",
 }
 
 CHANNELS: tuple[str, ...] = tuple(CHANNEL_UNITS)

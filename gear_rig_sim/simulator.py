@@ -17,8 +17,10 @@ import numpy as np
 
 from gear_rig_sim import dynamics as dyn
 from gear_rig_sim.errors import ConfigError, SimulationError
+from gear_rig_sim.faults import fault_terms
 from gear_rig_sim.geometry import MODEL_CODES, TORSIONAL, mesh_geometry, path_of_addenda
 from gear_rig_sim.params import MODELS, Parameters
+from gear_rig_sim.sensors import SensorChain
 from gear_rig_sim.signals import CHANNELS, INDEX, N_CHANNELS
 
 ProgressCallback = Callable[[int, int], None]
@@ -104,6 +106,14 @@ def pack_constants(params: Parameters, model: str) -> np.ndarray:
     c[dyn.C_MAXIT] = params.integrator.max_iterations
     c[dyn.C_COSA0] = cos_a0
     c[dyn.C_SINA0] = sin_a0
+    active, tooth, teeth, reduction, error = fault_terms(params)
+    if active:
+        c[[dyn.C_FAULT, dyn.C_F_TOOTH, dyn.C_F_TEETH, dyn.C_F_REDUCTION, dyn.C_F_ERROR]] = (
+            1.0, tooth, teeth, reduction, error,
+        )
+    if params.backlash.enabled:
+        c[dyn.C_BACKLASH] = 1.0
+        c[dyn.C_BL_WIDTH] = params.backlash.width
     return c
 
 
@@ -140,6 +150,7 @@ class Simulator:
         self._code = MODEL_CODES[model]
         self._constants = pack_constants(params, model)
         self._decimation = params.decimation
+        self._sensors = SensorChain(params.sensor, params.output.sample_rate)
         self.sample_period = params.sample_period
         self.dt = params.integrator.dt
         self._torque = params.load.drive_torque
@@ -274,13 +285,17 @@ class Simulator:
         if self._torque_changed:
             self._torque_changed = False
             self._refresh_acceleration()
-        out = np.empty((N_CHANNELS, n_samples))
+        over = self._sensors.oversampling
+        raw = np.empty((N_CHANNELS, n_samples * over))
         status, done = dyn.advance(
-            self._state, self._constants, self._code, self._torque, n_samples,
-            self._decimation, out, self._index, self.sample_period,
+            self._state, self._constants, self._code, self._torque, n_samples * over,
+            self._decimation // over, raw, self._index * over, self.sample_period / over,
         )
-        self._index += done
+        self._index += done // over
         self._check(status)
+        out = self._sensors.process(raw)
+        if over > 1:
+            out[0] = (self._index - n_samples + np.arange(n_samples)) * self.sample_period
         return SampleBlock(out, self.sample_period)
 
     def run(

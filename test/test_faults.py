@@ -1,0 +1,176 @@
+"""Faults (issue 7): the paper's model unchanged when off, a cracked tooth, eccentricity, backlash."""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from typing import Any
+
+import numpy as np
+import pytest
+
+from gear_rig_sim.errors import ConfigError
+from gear_rig_sim.faults import unbalance_response
+from gear_rig_sim.mesh import mesh_cycle, mesh_phase
+from gear_rig_sim.params import load_params
+from gear_rig_sim.simulator import SampleBlock, Simulator
+from gear_rig_sim.signals import CHANNELS
+
+#: SHA-256 of the 22 contract channels of 0.02 s runs of the model before issue 7 (commit
+#: ba0f5cd, x86-64): with every fault off, the output must stay identical bit for bit.
+PAPER_MODEL_SHA256 = [
+    ("new", {}, "bdf934476a2dff159dc29f4153b4ffebfbd72995363014df987b7e0a7253b323"),
+    ("previous", {}, "2c1f1790f4bf25effb8a4cfe9cc104b7ca9ca8dc43b4e8304494270533b16e31"),
+    ("torsional", {}, "7472f46228a87eb49c012e6ece375162acb4c6d93220818c8a1583c91dff2557"),
+    (
+        "new",
+        {"initial.state": "steady", "pinion.eccentricity": 1e-4, "gear.eccentricity": 5e-5},
+        "29418fa0ff681a811f8fa1b14a8858315539bba34f51a97ea70b285a06bd9705",
+    ),
+]
+STEADY = {"initial.state": "steady"}
+
+
+def run(overrides: dict[str, Any], duration: float, model: str | None = None) -> SampleBlock:
+    return Simulator(load_params(None, overrides), model).run(duration)
+
+
+@pytest.mark.parametrize(("model", "overrides", "digest"), PAPER_MODEL_SHA256)
+def test_faults_off_reproduce_the_paper_model_bit_for_bit(model: str, overrides: dict[str, Any], digest: str) -> None:
+    block = run(overrides, 0.02, model)
+    assert CHANNELS[22:] == ("contact_state", "tachometer") and block.data.shape[0] == len(CHANNELS)
+    assert hashlib.sha256(block.data[:22].tobytes()).hexdigest() == digest
+    assert np.all(block.column("contact_state") == 1.0)
+
+
+def test_mesh_cycle_counts_whole_cycles_and_keeps_the_phase() -> None:
+    scale = 20 / (2 * math.pi)
+    for hi, lo in ((0.0, 0.0), (1e7, 3e-10), (-2.5, 1e-17), (0.9, -1e-12)):
+        n, phase = mesh_cycle(hi, lo, scale)
+        assert phase == mesh_phase(hi, lo, scale)
+        assert n == math.floor((hi + lo) * scale)
+
+
+def tacho_tsa(block: SampleBlock, channel: str, points: int = 400) -> np.ndarray:
+    """Time-synchronous average over the revolutions that the tachometer marks."""
+    starts = np.flatnonzero(block.column("tachometer"))
+    x = block.column(channel)
+    revs = []
+    for a, b in zip(starts[:-1], starts[1:]):
+        revs.append(np.interp(np.linspace(a, b, points, endpoint=False), np.arange(a, b + 1), x[a : b + 1]))
+    return np.mean(revs, axis=0)
+
+
+def line(block: SampleBlock, channel: str, freq: np.ndarray, t0: float) -> np.ndarray:
+    """Amplitudes of the Hann-windowed spectrum at ``freq`` (largest of the 3 nearest bins)."""
+    keep = block.t >= t0
+    x = block.column(channel)[keep]
+    w = np.hanning(x.size)
+    spectrum = np.abs(np.fft.rfft((x - x.mean()) * w)) * 2 / w.sum()
+    bins = np.rint(freq * x.size * block.sample_period).astype(int)
+    return np.array([spectrum[i - 1 : i + 2].max() for i in bins])
+
+
+@pytest.fixture(scope="module")
+def healthy_and_cracked() -> tuple[SampleBlock, SampleBlock]:
+    healthy = run(STEADY, 0.5)
+    cracked = run({**STEADY, "fault.type": "crack", "fault.severity": 0.75, "fault.tooth": 3}, 0.5)
+    return healthy, cracked
+
+
+def test_cracked_tooth_shows_once_per_revolution_at_its_angle(healthy_and_cracked: tuple[SampleBlock, SampleBlock]) -> None:
+    healthy, cracked = (b.data[:, b.t >= 0.2] for b in healthy_and_cracked)
+    period = healthy_and_cracked[0].sample_period
+    residual = tacho_tsa(SampleBlock(cracked, period), "accel_t") - tacho_tsa(SampleBlock(healthy, period), "accel_t")
+    per_tooth = np.sqrt(np.mean(residual.reshape(20, -1) ** 2, axis=1))  # RMS over each tooth pitch
+    m_p = float(np.mean(healthy_and_cracked[0].column("contact_ratio")))
+    # Tooth 3 is in mesh from 3 to 3 + m_p tooth pitches after the revolution mark.
+    assert int(np.argmax(per_tooth)) in (3, 4)
+    inside = per_tooth[3 : 3 + math.ceil(m_p) + 1]
+    assert np.sum(inside**2) > 0.9 * np.sum(per_tooth**2)
+    assert per_tooth.max() > 0.5 * np.sqrt(np.mean(tacho_tsa(SampleBlock(healthy, period), "accel_t") ** 2))
+
+
+def test_cracked_tooth_gives_sidebands_at_the_rotation_frequency(healthy_and_cracked: tuple[SampleBlock, SampleBlock]) -> None:
+    healthy, cracked = healthy_and_cracked
+    f_rot = float(np.mean(healthy.column("dtheta1")[healthy.t >= 0.2])) / (2 * math.pi)
+    f_mesh = 20 * f_rot
+    harmonics = line(healthy, "accel_t", f_mesh * np.arange(1, 20), 0.2)
+    k = int(np.argmax(harmonics)) + 1  # the strongest mesh harmonic (near the mesh mode)
+    offsets = np.array([-3, -2, 2, 3])  # ±1 f_rot is also the rotating sensor's own modulation
+    side_h = line(healthy, "accel_t", k * f_mesh + offsets * f_rot, 0.2)
+    side_c = line(cracked, "accel_t", k * f_mesh + offsets * f_rot, 0.2)
+    assert np.all(side_c > 10.0 * side_h)
+    assert np.all(side_c > 0.02 * harmonics.max())
+
+
+@pytest.mark.parametrize(("wheel", "rows"), [("pinion", ("x1", "y1")), ("gear", ("x2", "y2"))])
+def test_eccentricity_gives_the_predicted_shaft_order(wheel: str, rows: tuple[str, str]) -> None:
+    base = load_params(None, STEADY)
+    params = base.with_overrides({f"{wheel}.eccentricity": 1e-4})
+    reference = Simulator(base)
+    q = reference.positions()
+    healthy = reference.run(0.5)
+    eccentric = Simulator(params).run(0.5)
+    keep = eccentric.t >= 0.25
+    angle = eccentric.column("theta1" if wheel == "pinion" else "theta2")[keep]
+    omega = float(np.mean(eccentric.column("dtheta1" if wheel == "pinion" else "dtheta2")[keep]))
+    predicted = unbalance_response(params, q, omega, wheel)
+    basis = np.column_stack([np.ones(angle.size), np.cos(angle), np.sin(angle)])
+    sign = 1.0 if omega > 0 else -1.0
+    for row in rows:
+        change = eccentric.column(row)[keep] - healthy.column(row)[keep]
+        _, a, b = np.linalg.lstsq(basis, change, rcond=None)[0]
+        x = predicted[CHANNELS.index(row) - 1]  # q rows follow t in CHANNELS
+        assert math.hypot(a, b) == pytest.approx(abs(x), rel=0.03)
+        assert a == pytest.approx(x.real, abs=0.03 * abs(x))
+        assert b == pytest.approx(-sign * x.imag, abs=0.03 * abs(x))
+
+
+def test_backlash_light_load_loses_contact_and_is_never_tensile() -> None:
+    light = {**STEADY, "load.drive_torque": 2.0, "fault.type": "pitting", "fault.profile_error": 1e-5}
+    linear = run(light, 0.05)
+    assert linear.column("mesh_force").min() < 0.0  # the paper's linear mesh pulls the teeth
+    block = run({**light, "backlash.enabled": True, "backlash.width": 2e-6}, 0.05)
+    state, force = block.column("contact_state"), block.column("mesh_force")
+    assert set(np.unique(state)) == {-1.0, 0.0, 1.0}
+    assert np.all(force[state == 1.0] >= 0.0)
+    assert np.all(force[state == 0.0] == 0.0)
+    assert np.all(force[state == -1.0] <= 0.0)
+    delta = block.column("mesh_deformation")
+    assert np.all(delta[state == -1.0] < -2e-6) and np.all(delta[state == 1.0] > 0.0)
+
+
+def test_backlash_on_never_pulls_at_full_load() -> None:
+    block = run({**STEADY, "backlash.enabled": True}, 0.05)
+    state, force = block.column("contact_state"), block.column("mesh_force")
+    assert np.all(force >= 0.0) and np.any(state == 0.0) and not np.any(state == -1.0)
+
+
+def test_chip_lowers_the_stiffness_only_while_the_tooth_is_in_mesh() -> None:
+    block = run({**STEADY, "fault.type": "chip", "fault.severity": 0.5, "fault.tooth": 7}, 0.05)
+    km = block.column("mesh_stiffness")
+    tooth = np.floor(block.column("theta1") * 20 / (2 * math.pi)) % 20  # pinion tooth entering
+    assert set(np.unique(km)) == {0.375e8, 0.75e8, 0.9375e8, 1.25e8}  # k_l/2, k_l, 3k_u/4, k_u
+    one_pair = np.isin(km, (0.375e8, 0.75e8))
+    assert np.all(km[one_pair & (tooth != 7)] == 0.75e8)
+    assert np.all(km[one_pair & (tooth == 7)] == 0.375e8)
+    assert np.all(km[~one_pair & ~np.isin(tooth, (7, 8))] == 1.25e8)
+
+
+@pytest.mark.parametrize(
+    ("overrides", "key"),
+    [
+        ({"fault.type": "dent"}, "fault.type"),
+        ({"fault.severity": 1.0}, "fault.severity"),
+        ({"fault.tooth": 20}, "fault.tooth"),
+        ({"fault.wheel": "gear", "fault.tooth": 30}, "fault.tooth"),
+        ({"fault.profile_error": -1e-6}, "fault.profile_error"),
+        ({"backlash.enabled": "maybe"}, "backlash.enabled"),
+        ({"sensor.noise_density": -1.0}, "sensor.noise_density"),
+        ({"sensor.seed": -1}, "sensor.seed"),
+    ],
+)
+def test_fault_parameters_are_validated_by_name(overrides: dict[str, Any], key: str) -> None:
+    with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
+        load_params(None, overrides)

@@ -1,0 +1,83 @@
+"""Sensor realism (issue 7): seeded noise, anti-alias filter and decimation, tachometer."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from gear_rig_sim.params import load_params
+from gear_rig_sim.sensors import ACCEL_ROWS, FILTER_DELAY, SensorChain
+from gear_rig_sim.signals import INDEX, N_CHANNELS
+from gear_rig_sim.simulator import Simulator
+
+NOISY = {"initial.state": "steady", "sensor.noise_density": 0.05}
+
+
+def accel(overrides: dict[str, object], duration: float = 0.02, chunk: int | None = None) -> np.ndarray:
+    block = Simulator(load_params(None, overrides)).run(duration, chunk_samples=chunk)
+    return block.data[list(ACCEL_ROWS)]
+
+
+def test_same_seed_same_record_bit_for_bit_and_another_seed_another() -> None:
+    first = accel({**NOISY, "sensor.seed": 7})
+    again = accel({**NOISY, "sensor.seed": 7}, chunk=77)  # cut into other blocks
+    other = accel({**NOISY, "sensor.seed": 8})
+    clean = accel({"initial.state": "steady"})
+    assert np.array_equal(first, again)
+    assert not np.array_equal(first, other)
+    noise, noise_other = first - clean, other - clean
+    assert abs(np.corrcoef(noise.ravel(), noise_other.ravel())[0, 1]) < 0.05
+
+
+def test_noise_has_the_stated_density() -> None:
+    params = load_params(None, NOISY)
+    noise = accel(NOISY, 0.05) - accel({"initial.state": "steady"}, 0.05)
+    sigma = 0.05 * math.sqrt(params.output.sample_rate / 2.0)  # one-sided density over 0..f_s/2
+    assert np.std(noise) == pytest.approx(sigma, rel=0.03)
+    spectrum = np.abs(np.fft.rfft(noise[2])) ** 2 * 2.0 / (params.output.sample_rate * noise.shape[1])
+    assert math.sqrt(np.mean(spectrum[1:-1])) == pytest.approx(0.05, rel=0.05)  # (m/s²)/√Hz
+
+
+def tone_response(freq: float, rate: float = 50_000.0, over: int = 4, n: int = 2000) -> tuple[np.ndarray, np.ndarray]:
+    """(input at the output instants, filtered and decimated output) of a unit tone."""
+    chain = SensorChain(load_params(None, {"sensor.oversampling": over}).sensor, rate)
+    t = np.arange(n * over) / (rate * over)
+    raw = np.zeros((N_CHANNELS, t.size))
+    raw[list(ACCEL_ROWS)] = np.sin(2 * math.pi * freq * t)
+    halves = [chain.process(raw[:, : t.size // 2].copy()), chain.process(raw[:, t.size // 2 :].copy())]
+    out = np.concatenate(halves, axis=1)
+    return np.sin(2 * math.pi * freq * t[::over]), out[ACCEL_ROWS[0]]
+
+
+def test_anti_alias_filter_passes_the_band_with_a_fixed_delay() -> None:
+    source, out = tone_response(2000.0)
+    delayed = np.roll(source, FILTER_DELAY)
+    assert np.max(np.abs(out[200:] - delayed[200:])) < 1e-3
+
+
+def test_anti_alias_filter_stops_what_would_alias() -> None:
+    _, out = tone_response(50_000.0 - 2000.0)  # would fold onto 2 kHz
+    assert np.max(np.abs(out[200:])) < 1e-3
+
+
+def test_oversampled_run_keeps_the_time_grid_and_the_motion() -> None:
+    base = {"initial.state": "steady"}
+    plain = Simulator(load_params(None, base)).run(0.01)
+    over = Simulator(load_params(None, {**base, "sensor.oversampling": 4})).run(0.01)
+    assert np.array_equal(plain.t, over.t)
+    assert np.allclose(over.column("theta1"), plain.column("theta1"), rtol=1e-6, atol=1e-9)
+    with pytest.raises(Exception, match="sensor.oversampling"):
+        load_params(None, {"sensor.oversampling": 3})  # 20 steps per sample
+
+
+def test_tachometer_marks_each_revolution_once() -> None:
+    block = Simulator(load_params(None, {"initial.state": "steady"})).run(0.1, chunk_samples=333)
+    theta = block.column("theta1")
+    pulses = np.flatnonzero(block.column("tachometer"))
+    revolutions = np.floor(theta / (2 * math.pi))
+    assert pulses.size == int(revolutions[-1] - revolutions[0])
+    assert np.all(revolutions[pulses] - revolutions[pulses - 1] == 1.0)
+    assert set(np.unique(block.column("tachometer"))) == {0.0, 1.0}
+    assert INDEX["tachometer"] == N_CHANNELS - 1
