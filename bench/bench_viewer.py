@@ -8,9 +8,11 @@ Usage: ``python bench/bench_viewer.py [--duration S] [--block N] [--display-rate
    :class:`~gear_rig_sim.viewer.RerunSink` saving to a temporary ``.rrd`` (sink creation and
    close included), alternated ``--repeat`` times; the ratio of the best times (and of the
    medians) is the overhead. Target: under 1.20 at the default display rate.
-2. Sink throughput: pre-computed blocks pushed through the sink alone, in samples/s.
-3. Live rig: one tick per 1/rig.tick_rate s of simulated time (advance + write, no sleeping);
-   the tick cost against its wall-clock budget says whether ``run`` keeps real time.
+2. Sink alone: pre-computed blocks pushed through the sink, in samples/s, and its CPU time
+   against the simulator's (the overhead without the interleaving, less sensitive to load).
+3. Live rig: 2 s of ticks of 1/rig.tick_rate s of simulated time (advance, then write; no
+   sleeping), without and with the viewer; the mean tick cost against its wall-clock budget
+   says whether ``run`` keeps real time (the rig's pacing absorbs single slow ticks).
 """
 
 from __future__ import annotations
@@ -37,17 +39,18 @@ def _blocks(total: int, block: int) -> list[int]:
 
 def batch_run(  # type: ignore[no-untyped-def]
     params, duration: float, block: int | None, sink_args: dict | None, path: Path
-) -> tuple[float, RerunSink | None]:
-    """Wall time of one ``simulate``-like run; with a sink when ``sink_args`` is given."""
+) -> tuple[float, float, RerunSink | None]:
+    """Wall and CPU time (all threads) of one ``simulate``-like run; with a sink when ``sink_args`` is given."""
     sim = Simulator(params)
     start = time.perf_counter()
+    cpu = time.process_time()
     sink = RerunSink(params, f"save:{path}", **sink_args) if sink_args is not None else None
     try:
         sim.run(duration, chunk_samples=block, on_block=sink.write if sink is not None else None)
     finally:
         if sink is not None:
             sink.close()
-    return time.perf_counter() - start, sink
+    return time.perf_counter() - start, time.process_time() - cpu, sink
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -68,35 +71,49 @@ def main(argv: list[str] | None = None) -> int:
         batch_run(params, 0.1, args.block, sink_args, path)  # compile kernels, import rerun
         base_times: list[float] = []
         view_times: list[float] = []
+        base_cpu: list[float] = []
+        view_cpu: list[float] = []
         sink: RerunSink | None = None
         for _ in range(args.repeat):
-            base_times.append(batch_run(params, args.duration, args.block, None, path)[0])
-            elapsed, sink = batch_run(params, args.duration, args.block, sink_args, path)
+            elapsed, cpu, _ = batch_run(params, args.duration, args.block, None, path)
+            base_times.append(elapsed)
+            base_cpu.append(cpu)
+            elapsed, cpu, sink = batch_run(params, args.duration, args.block, sink_args, path)
             view_times.append(elapsed)
+            view_cpu.append(cpu)
         assert sink is not None
         size = path.stat().st_size
 
         sim = Simulator(params)
         blocks = [sim.advance(n) for n in sizes]
         throughput = []
+        sink_cpu = []
         for _ in range(3):
             start = time.perf_counter()
+            cpu = time.process_time()
             only = RerunSink(params, f"save:{path}", **sink_args)
             for block in blocks:
                 only.write(block)
             only.close()
             throughput.append(total / (time.perf_counter() - start))
+            sink_cpu.append(time.process_time() - cpu)
 
         tick_samples = int(round(params.output.sample_rate / params.rig.tick_rate))
         ticks = int(round(2.0 * params.rig.tick_rate))
-        sim = Simulator(params)
-        live = RerunSink(params, f"save:{path}", **sink_args)
-        costs = np.empty(ticks)
-        for k in range(ticks):
-            start = time.perf_counter()
-            live.write(sim.advance(tick_samples))
-            costs[k] = time.perf_counter() - start
-        live.close()
+        tick_costs = {}
+        for label, with_viewer in (("without viewer", False), ("with viewer", True)):
+            sim = Simulator(params)
+            live = RerunSink(params, f"save:{path}", **sink_args) if with_viewer else None
+            costs = np.empty(ticks)
+            for k in range(ticks):
+                start = time.perf_counter()
+                block = sim.advance(tick_samples)
+                if live is not None:
+                    live.write(block)
+                costs[k] = time.perf_counter() - start
+            if live is not None:
+                live.close()
+            tick_costs[label] = costs
 
     base, view = min(base_times), min(view_times)
     ratio_best = view / base
@@ -109,15 +126,22 @@ def main(argv: list[str] | None = None) -> int:
     print(f"batch run without viewer: best {base:.3f} s, median {statistics.median(base_times):.3f} s")
     print(f"batch run with viewer:    best {view:.3f} s, median {statistics.median(view_times):.3f} s")
     verdict = "meets" if ratio_best < 1.2 else "misses"
-    print(f"overhead ratio: best {ratio_best:.3f}, median {ratio_median:.3f} ({verdict} the < 1.20 target)")
+    print(f"overhead ratio (wall): best {ratio_best:.3f}, median {ratio_median:.3f} ({verdict} the < 1.20 target)")
+    print(f"overhead ratio (CPU time, all threads; less sensitive to other load): best "
+          f"{min(view_cpu) / min(base_cpu):.3f}, median {statistics.median(view_cpu) / statistics.median(base_cpu):.3f}")
     cost = max(view - base, 1e-9)
     print(f"viewer cost: {1e3 * (view - base) / args.duration:.1f} ms per simulated second; in the batch run "
           f"{total / cost:.3g} samples/s taken in, {sink.points_out / cost:.3g} series points/s logged")
     print(f"sink alone (blocks of 2500): {max(throughput):.3g} samples/s taken in "
-          f"({max(throughput) / params.output.sample_rate:.0f}x real time)")
-    print(f"live ticks ({tick_samples} samples, budget {budget * 1e3:.1f} ms): mean {costs.mean() * 1e3:.2f} ms, "
-          f"p99 {np.percentile(costs, 99) * 1e3:.2f} ms, max {costs.max() * 1e3:.2f} ms "
-          f"({'keeps' if np.percentile(costs, 99) < budget else 'does not keep'} real time)")
+          f"({max(throughput) / params.output.sample_rate:.0f}x real time); CPU {1e3 * min(sink_cpu) / args.duration:.1f} ms "
+          f"per simulated second against the simulator's {1e3 * min(base_cpu) / args.duration:.1f} ms "
+          f"(ratio {1 + min(sink_cpu) / min(base_cpu):.3f})")
+    for label, costs in tick_costs.items():
+        print(f"live ticks {label} ({tick_samples} samples, budget {budget * 1e3:.1f} ms): mean {costs.mean() * 1e3:.2f} ms, "
+              f"p99 {np.percentile(costs, 99) * 1e3:.2f} ms, max {costs.max() * 1e3:.2f} ms")
+    mean = tick_costs["with viewer"].mean()
+    print(f"live rig with viewer: {mean / budget:.0%} of the tick budget on average "
+          f"({'keeps' if mean < budget else 'does not keep'} real time)")
     return 0
 
 
