@@ -35,6 +35,9 @@ gear_rig:
       max_torque: 200.0            # N m, commands beyond this are refused
     sensor:
       radius: 0.07                 # m, accelerometer 7 cm from the pinion centre
+      noise_density: 0.0           # (m/s^2)/sqrt(Hz), white noise (0: none; docs/faults.md)
+      seed: 0                      # seed of the noise generator
+      oversampling: 1              # internal samples per output sample (> 1: anti-alias FIR)
     integrator:
       dt: 1.0e-6                   # s (the paper: 1e-9 s)
       beta: 0.25                   # average acceleration
@@ -45,6 +48,20 @@ gear_rig:
       sample_rate: 50000.0         # Hz
     initial:
       state: rest                  # rest (as in the paper) | steady
+    fault:                         # docs/faults.md; type none keeps the paper's model
+      type: none                   # none | crack | chip | pitting
+      wheel: pinion                # pinion | gear
+      tooth: 0                     # index of the faulty tooth
+      severity: 0.0                # crack depth fraction | chipped face-width fraction
+      profile_error: 0.0           # m, pitting/wear depth on the faulty flank
+    backlash:
+      enabled: false               # true: no tensile mesh force, back-flank contact
+      width: 1.0e-4                # m, along the line of action
+    tooth:                         # potential energy mesh stiffness (gear_rig_sim.tooth_stiffness)
+      face_width: 0.01             # m (not in the paper)
+      youngs_modulus: 2.1e+11      # Pa (paper section 4, case 2)
+      poisson_ratio: 0.3
+      rim_ratio: 2.0               # root radius / bore radius (Sainsot's h_f)
     rig:
       real_time_factor: 1.0
       tick_rate: 100.0             # Hz
