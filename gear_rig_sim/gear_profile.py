@@ -28,8 +28,19 @@ d, base pitch p_b; standard involute-gear geometry for the rest):
   ``|T1T2| − √(A2² − R2²)`` to ``√(A1² − R1²)`` measured from T1; its length divided by p_b is
   the contact ratio (paper eq. 6).
 
+* Backlash b (``backlash.enabled``, measured along the line of action): each tooth is thinner
+  by b/2, i.e. its half-angle by ``b / (4 R_b)``, and the gear is turned by ``b / (2 R2)``
+  so that the drive flanks touch at δ = 0 and the back flanks are b apart.
+
 Phasing at θ1 = θ2 = 0: tooth 0 of the pinion points along +x (at the gear) and a tooth space of
 the gear faces it, so the two wheels mesh on the line of centres.
+
+Tooth numbers of the model (:mod:`gear_rig_sim.faults`): in mesh cycle n (⌊N1 θ1 / 2π⌋) pinion
+tooth n and gear tooth n come into contact. The drive flank of a pinion tooth whose centre line
+is at angle φ meets the line of action at ``R1 (φ + θ1 + β_b + α)`` from T1, so it enters the
+path of contact at ``θ1 = s_start / R1 − α − β_b − φ``; :func:`model_tooth_angles` gives the
+body-frame angles of the drawn teeth that the model numbers n (to within a fraction of a
+pitch: the model's mesh phase is not tied to the drawn involutes).
 """
 
 from __future__ import annotations
@@ -111,14 +122,16 @@ class PairGeometry:
         return np.arccos((self.pinion.base_radius + self.gear.base_radius) / d)
 
 
-def _wheel(body: GearBody, pitch_radius: float, root_radius: float, alpha0: float, phase: float) -> WheelGeometry:
+def _wheel(
+    body: GearBody, pitch_radius: float, root_radius: float, alpha0: float, phase: float, backlash: float
+) -> WheelGeometry:
     return WheelGeometry(
         teeth=body.teeth,
         base_radius=body.base_radius,
         addendum_radius=body.addendum_radius,
         root_radius=root_radius,
         pitch_radius=pitch_radius,
-        base_half_angle=math.pi / (2 * body.teeth) + float(involute(alpha0)),
+        base_half_angle=math.pi / (2 * body.teeth) + float(involute(alpha0)) - backlash / (4.0 * body.base_radius),
         phase=phase,
     )
 
@@ -126,6 +139,7 @@ def _wheel(body: GearBody, pitch_radius: float, root_radius: float, alpha0: floa
 def pair_geometry(params: Parameters) -> PairGeometry:
     """The drawing geometry of the parameters' gear pair (see the module docstring)."""
     p, g, d = params.pinion, params.gear, params.mesh.center_distance
+    backlash = params.backlash.width if params.backlash.enabled else 0.0
     alpha0 = math.acos((p.base_radius + g.base_radius) / d)
     module = 2.0 * d / (p.teeth + g.teeth)
     clearance = CLEARANCE_FACTOR * module
@@ -133,8 +147,10 @@ def pair_geometry(params: Parameters) -> PairGeometry:
     root_p = max(d - g.addendum_radius - clearance, 0.5 * p.base_radius)
     root_g = max(d - p.addendum_radius - clearance, 0.5 * g.base_radius)
     return PairGeometry(
-        pinion=_wheel(p, d * p.base_radius / total, root_p, alpha0, 0.0),
-        gear=_wheel(g, d * g.base_radius / total, root_g, alpha0, math.pi + math.pi / g.teeth),
+        pinion=_wheel(p, d * p.base_radius / total, root_p, alpha0, 0.0, backlash),
+        gear=_wheel(
+            g, d * g.base_radius / total, root_g, alpha0, math.pi + math.pi / g.teeth + backlash / (2 * g.base_radius), backlash
+        ),
         center_distance=d,
         base_pitch=params.mesh.base_pitch,
         module=module,
@@ -197,6 +213,22 @@ def place(points: ArrayLike, center: ArrayLike, angle: float) -> FloatArray:
     c, s = math.cos(angle), math.sin(angle)
     rot = np.array([[c, -s], [s, c]])
     return pts @ rot.T + np.asarray(center, dtype=np.float64)
+
+
+def model_tooth_angles(geometry: PairGeometry, tooth: int) -> tuple[float, float]:
+    """Body-frame centre-line angles (rad) of the drawn pinion and gear teeth that the model
+    numbers ``tooth`` (both come into contact in mesh cycles tooth, tooth + N, ...)."""
+    p, g = geometry.pinion, geometry.gear
+    alpha = geometry.pressure_angle
+    length = geometry.center_distance * math.sin(alpha)
+    s_start = length - math.sqrt(g.addendum_radius**2 - g.base_radius**2)
+    offset = s_start / p.base_radius - alpha - p.base_half_angle  # θ1 at which the tooth at φ = 0 enters
+    k0 = round(-offset / p.angular_pitch)  # the tooth that enters nearest θ1 = 0 is at -k0 pitches
+    j = tooth + k0
+    pinion = p.phase - j * p.angular_pitch
+    # The gear tooth driven by pinion tooth j sits just above it: a half pitch before the space.
+    gear = g.phase - g.angular_pitch + j * g.angular_pitch
+    return pinion, gear
 
 
 @dataclass(frozen=True)
@@ -270,6 +302,7 @@ __all__ = [
     "circle",
     "involute",
     "mesh_lines",
+    "model_tooth_angles",
     "pair_geometry",
     "place",
     "tooth_outline",

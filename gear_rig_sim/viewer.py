@@ -174,6 +174,25 @@ _ACTION_COLOR = (60, 170, 90)
 #: Colours of the path of contact: two pairs in contact (k_u), one pair (k_l).
 TWO_PAIR_COLOR = (220, 50, 50)
 ONE_PAIR_COLOR = (240, 200, 40)
+_FAULT_COLOR = (255, 70, 70)
+
+#: Contact states shown in the 2D view (:func:`contact_states`), their text and colour.
+TWO_PAIRS, ONE_PAIR, SEPARATED, BACK_FLANK = 0, 1, 2, 3
+STATE_TEXT = ("two pairs in contact", "one pair in contact", "teeth apart (backlash)", "back flanks in contact")
+STATE_COLORS = (TWO_PAIR_COLOR, ONE_PAIR_COLOR, (150, 150, 150), (80, 160, 255))
+
+
+def contact_states(params: Parameters, samples: np.ndarray) -> np.ndarray:
+    """Per sample (columns of ``samples``): :data:`TWO_PAIRS` where the mesh stiffness is nearer
+    k_u than k_l, else :data:`ONE_PAIR`; :data:`SEPARATED` and :data:`BACK_FLANK` where the
+    ``contact_state`` channel (backlash) says 0 or -1."""
+    k_l, k_u = params.mesh.stiffness_one_pair, params.mesh.stiffness_two_pair
+    stiffness = samples[INDEX["mesh_stiffness"]]
+    states = np.where(np.abs(stiffness - k_u) < np.abs(stiffness - k_l), TWO_PAIRS, ONE_PAIR)
+    if "contact_state" in INDEX:
+        flank = samples[INDEX["contact_state"]]
+        states = np.where(flank == 0.0, SEPARATED, np.where(flank < 0.0, BACK_FLANK, states))
+    return states
 _DISPLACEMENT_COLOR = (200, 60, 200)
 
 
@@ -476,6 +495,7 @@ class RerunSink:
                 ),
                 static=True,
             )
+        self._log_fault()
         d = self.geometry.center_distance
         rec.log(
             f"{SCENE}/nominal_centres",
@@ -512,6 +532,34 @@ class RerunSink:
         rec.log(
             STATUS,
             rr.Points2D.from_fields(positions=[[0.5 * d, above]], radii=rr.Radius.ui_points(4.0), show_labels=True),
+            static=True,
+        )
+
+    def _log_fault(self) -> None:
+        """The faulty tooth (``fault.*``), outlined in red in its wheel's body frame."""
+        fault = self.params.fault
+        if fault.type == "none":
+            return
+        rr, geo = self._rr, self.geometry
+        pinion_angle, gear_angle = gp.model_tooth_angles(geo, fault.tooth)
+        wheel, path, angle = (
+            (geo.pinion, PINION, pinion_angle) if fault.wheel == "pinion" else (geo.gear, GEAR, gear_angle)
+        )
+        tooth = gp.tooth_outline(wheel)
+        outline = np.column_stack((tooth[:, 0] * np.cos(tooth[:, 1] + angle), tooth[:, 0] * np.sin(tooth[:, 1] + angle)))
+        if fault.type == "pitting":
+            detail = f"{fault.profile_error * 1e6:.0f} µm profile error"
+        else:
+            detail = f"severity {fault.severity:.0%}"
+        self._rec.log(
+            f"{path}/fault",
+            rr.LineStrips2D(
+                [outline],
+                colors=[_FAULT_COLOR],
+                radii=rr.Radius.ui_points(2.5),
+                labels=[f"{fault.type}: {fault.wheel} tooth {fault.tooth}, {detail}"],
+                draw_order=35.0,
+            ),
             static=True,
         )
 
@@ -704,11 +752,9 @@ class RerunSink:
             indexes=times,
             columns=rr.LineStrips2D.columns(strips=self._angle_marks(lines)).partition(np.full(n, 2)),
         )
-        stiffness = s[INDEX["mesh_stiffness"]]
-        k_l, k_u = self.params.mesh.stiffness_one_pair, self.params.mesh.stiffness_two_pair
-        two = np.abs(stiffness - k_u) < np.abs(stiffness - k_l)
+        states = contact_states(self.params, s)
         ratio = s[INDEX["contact_ratio"]]
-        colors = np.where(two[:, None], TWO_PAIR_COLOR, ONE_PAIR_COLOR).astype(np.uint8)
+        colors = np.array([STATE_COLORS[k] for k in states], dtype=np.uint8)
         rec.send_columns(
             f"{SCENE}/path_of_contact",
             indexes=times,
@@ -716,9 +762,8 @@ class RerunSink:
         )
         scale = f"×{self.displacement_scale:g}"
         labels = [
-            f"{'two pairs' if t else 'one pair'} in contact · m_p = {m:.3f} · α = {math.degrees(a):.2f}° · "
-            f"centre displacement {scale}"
-            for t, m, a in zip(two, ratio, lines.pressure_angle)
+            f"{STATE_TEXT[k]} · m_p = {m:.3f} · α = {math.degrees(a):.2f}° · centre displacement {scale}"
+            for k, m, a in zip(states, ratio, lines.pressure_angle)
         ]
         rec.send_columns(STATUS, indexes=times, columns=rr.Points2D.columns(colors=colors, labels=labels))
         rec.send_columns(
@@ -790,6 +835,7 @@ __all__ = [
     "blueprint",
     "default_displacement_scale",
     "bucket_extrema",
+    "contact_states",
     "nice_scale",
     "rgba_u32",
     "parse_rerun_mode",

@@ -115,3 +115,54 @@ def test_circle_and_place() -> None:
     assert np.allclose(np.hypot(ring[:, 0] - 1.0, ring[:, 1] - 2.0), 0.01)
     moved = gp.place([[1.0, 0.0]], (0.5, 0.0), math.pi / 2)
     assert np.allclose(moved, [[0.5, 1.0]])
+
+
+def _drive_flank_on_line_of_action(geometry: gp.PairGeometry, centre_angle: float, theta1: float) -> float:
+    """Where the drawn drive flank of the pinion tooth at ``centre_angle`` crosses the line of
+    action at the nominal centres: distance from T1 (m), from the outline itself."""
+    wheel = geometry.pinion
+    tooth = gp.tooth_outline(wheel, flank_points=400)
+    flank = tooth[tooth[:, 1] > 0]  # the flank at positive angles leads when the pinion turns CCW
+    flank = flank[flank[:, 0] > wheel.base_radius * 1.0001]
+    points = np.column_stack(
+        (flank[:, 0] * np.cos(flank[:, 1] + centre_angle + theta1), flank[:, 0] * np.sin(flank[:, 1] + centre_angle + theta1))
+    )
+    lines = gp.mesh_lines(geometry, (0.0, 0.0), (geometry.center_distance, 0.0))
+    t1, t2 = lines.tangent_pinion[0], lines.tangent_gear[0]
+    direction = (t2 - t1) / np.hypot(*(t2 - t1))
+    rel = points - t1
+    off_line = rel[:, 0] * direction[1] - rel[:, 1] * direction[0]
+    k = int(np.argmin(np.abs(off_line)))
+    assert abs(off_line[k]) < 2e-5
+    return float(rel[k] @ direction)
+
+
+def test_model_tooth_numbers_enter_contact_at_their_mesh_cycle(geometry: gp.PairGeometry) -> None:
+    p = geometry.pinion
+    alpha = geometry.pressure_angle
+    s_start = geometry.center_distance * math.sin(alpha) - math.sqrt(geometry.gear.addendum_radius**2 - geometry.gear.base_radius**2)
+    for n in (0, 1, 7):
+        pinion_angle, gear_angle = gp.model_tooth_angles(geometry, n)
+        theta1 = n * p.angular_pitch  # start of mesh cycle n
+        s = _drive_flank_on_line_of_action(geometry, pinion_angle, theta1)
+        # The involute property the numbering relies on: s = R1 (phi + theta1 + beta_b + alpha).
+        assert s == pytest.approx(p.base_radius * (pinion_angle + theta1 + p.base_half_angle + alpha), abs=2e-5)
+        assert abs(s - s_start) <= geometry.base_pitch / 2  # tooth n is the one entering contact
+        # Its mate is the gear tooth half a circular pitch ahead of it: arcs along the pitch
+        # circles, counted in the direction the pitch point moves (up, +y, at theta = 0).
+        arc_pinion = p.pitch_radius * pinion_angle
+        arc_gear = geometry.gear.pitch_radius * (math.pi - gear_angle)
+        assert arc_gear - arc_pinion == pytest.approx(math.pi * geometry.module / 2, rel=1e-9)
+
+
+def test_backlash_thins_the_teeth_and_opens_the_back_flanks() -> None:
+    params = default_params().with_overrides({"backlash.enabled": True, "backlash.width": 2e-4})
+    loose = gp.pair_geometry(params)
+    tight = gp.pair_geometry(default_params())
+    for a, b in ((loose.pinion, tight.pinion), (loose.gear, tight.gear)):
+        assert b.base_half_angle - a.base_half_angle == pytest.approx(2e-4 / (4 * a.base_radius))
+    assert loose.gear.phase - tight.gear.phase == pytest.approx(2e-4 / (2 * loose.gear.base_radius))
+    ratio = loose.pinion.teeth / loose.gear.teeth
+    for theta1 in np.linspace(0.0, loose.pinion.angular_pitch, 4):
+        deepest, gap = _penetration(loose, theta1, -ratio * theta1)
+        assert deepest < 2e-5 and gap < 1e-4  # drive flanks still touch at delta = 0

@@ -225,3 +225,23 @@ def test_full_display_rate_logs_every_sample(tmp_path: Path, run) -> None:  # ty
     data = viewer.read_rrd(path)
     values = [v[0] for v in data["series/accel/t"]["Scalars:scalars"]]
     assert values == list(whole.data[INDEX["accel_t"], :n])
+
+
+def test_contact_states_from_stiffness_and_flank_contact() -> None:
+    params = default_params()
+    samples = np.zeros((len(INDEX), 5))
+    k_l, k_u = params.mesh.stiffness_one_pair, params.mesh.stiffness_two_pair
+    samples[INDEX["mesh_stiffness"]] = [k_u, k_l, k_u, k_l, k_u]
+    samples[INDEX["contact_state"]] = [1, 1, 0, -1, 1]
+    states = viewer.contact_states(params, samples)
+    assert list(states) == [viewer.TWO_PAIRS, viewer.ONE_PAIR, viewer.SEPARATED, viewer.BACK_FLANK, viewer.TWO_PAIRS]
+
+
+def test_faulty_tooth_is_outlined_on_its_wheel(tmp_path: Path) -> None:
+    params = default_params().with_overrides({"fault.type": "crack", "fault.tooth": 3, "fault.severity": 0.3})
+    path = tmp_path / "fault.rrd"
+    viewer.RerunSink(params, f"save:{path}", background=False).close()
+    chunks = [c for c in RrdReader(str(path)).stream() if c.entity_path.lstrip("/") == f"{viewer.PINION}/fault"]
+    assert len(chunks) == 1 and chunks[0].is_static
+    table = chunks[0].to_record_batch()
+    assert table.column("LineStrips2D:labels").to_pylist() == [["crack: pinion tooth 3, severity 30%"]]
