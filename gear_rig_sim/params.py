@@ -26,6 +26,7 @@ MODELS = ("new", "previous", "torsional")
 INITIAL_STATES = ("rest", "steady")
 FAULT_TYPES = ("none", "crack", "chip", "pitting")
 FAULT_WHEELS = ("pinion", "gear")
+PROFILE_TYPES = ("none", "step", "ramp")
 
 
 @dataclass(frozen=True)
@@ -92,13 +93,18 @@ SCHEMA: dict[str, Spec] = {
     "sensor.noise_density": Spec(0.0, "m/s^2/sqrt(Hz)", "accelerometer white-noise density (one-sided)", "nonnegative"),
     "sensor.seed": Spec(0, "", "seed of the noise generator (numpy PCG64)", "int>=0"),
     "sensor.oversampling": Spec(1, "", "internal samples per output sample; > 1 adds an anti-alias FIR and decimation", "int>=1"),
+    "profile.type": Spec("none", "", "drive-torque profile: none | step | ramp (gear_rig_sim.profiles)", "choice"),
+    "profile.start": Spec(0.0, "s", "time at which the step or ramp begins", "nonnegative"),
+    "profile.duration": Spec(0.1, "s", "length of the ramp", "positive"),
+    "profile.torque": Spec(45.0, "N m", "drive torque after the step or ramp", "finite"),
     "tooth.face_width": Spec(0.01, "m", "face width L (not in the paper; used by the tooth-stiffness model)", "positive"),
     "tooth.youngs_modulus": Spec(2.1e11, "Pa", "Young's modulus E (paper section 4, case 2)", "positive"),
     "tooth.poisson_ratio": Spec(0.3, "", "Poisson's ratio nu (steel)", "fraction"),
     "tooth.rim_ratio": Spec(2.0, "", "root radius over bore radius, h_f of Sainsot's fillet-foundation fit", "positive"),
 }
 
-_CHOICES = {"model": MODELS, "initial.state": INITIAL_STATES, "fault.type": FAULT_TYPES, "fault.wheel": FAULT_WHEELS}
+_CHOICES = {"model": MODELS, "initial.state": INITIAL_STATES, "fault.type": FAULT_TYPES, "fault.wheel": FAULT_WHEELS,
+            "profile.type": PROFILE_TYPES}
 
 #: The paper's values (Table 1 and section 4 text) as a flat mapping of dotted names.
 PAPER_TABLE_1: dict[str, Any] = {key: spec.default for key, spec in SCHEMA.items()}
@@ -162,6 +168,16 @@ class Backlash:
 
 
 @dataclass(frozen=True)
+class Profile:
+    """A step or ramp of the drive torque (gear_rig_sim.profiles)."""
+
+    type: str
+    start: float  #: s
+    duration: float  #: s
+    torque: float  #: N m
+
+
+@dataclass(frozen=True)
 class Tooth:
     """Tooth face width and material for :mod:`gear_rig_sim.tooth_stiffness` (the module and
     pressure angle follow from the centre distance, tooth numbers and base radii)."""
@@ -217,6 +233,7 @@ class Parameters:
     rig: Rig
     fault: Fault
     backlash: Backlash
+    profile: Profile
     tooth: Tooth
 
     @property
@@ -366,6 +383,10 @@ def _check_physics(p: Parameters) -> None:
             "output.sample_rate",
             f"the sample period must be a whole number of time steps (1/(rate*dt) = {steps:.6g})",
         )
+    if abs(p.profile.torque) > p.load.max_torque:
+        raise ConfigError(
+            "profile.torque", f"|{p.profile.torque:g}| N m exceeds load.max_torque = {p.load.max_torque:g} N m"
+        )
     if p.decimation % p.sensor.oversampling != 0:
         raise ConfigError(
             "sensor.oversampling",
@@ -398,6 +419,7 @@ def from_flat(values: Mapping[str, Any]) -> Parameters:
         "rig": Rig(**sections["rig"]),
         "fault": Fault(**sections["fault"]),
         "backlash": Backlash(**sections["backlash"]),
+        "profile": Profile(**sections["profile"]),
         "tooth": Tooth(**sections["tooth"]),
     }
     params = Parameters(model=checked["model"], **built)
@@ -490,6 +512,7 @@ __all__ = [
     "Parameters",
     "Backlash",
     "Fault",
+    "Profile",
     "Rig",
     "Sensor",
     "Tooth",

@@ -20,6 +20,7 @@ from gear_rig_sim.errors import ConfigError, SimulationError
 from gear_rig_sim.faults import fault_terms
 from gear_rig_sim.geometry import MODEL_CODES, TORSIONAL, mesh_geometry, path_of_addenda
 from gear_rig_sim.params import MODELS, Parameters
+from gear_rig_sim.profiles import TorqueProfile
 from gear_rig_sim.sensors import SensorChain
 from gear_rig_sim.signals import CHANNELS, INDEX, N_CHANNELS
 
@@ -155,6 +156,7 @@ class Simulator:
         self.dt = params.integrator.dt
         self._torque = params.load.drive_torque
         self._torque_changed = False
+        self._profile = TorqueProfile.from_params(params)
         self._state = np.zeros(dyn.N_STATE)
         self._index = 0
         if params.initial.state == "steady":
@@ -178,7 +180,7 @@ class Simulator:
         return self._torque
 
     def set_torque(self, torque: float) -> None:
-        """Change the drive torque (N m) from the next step on."""
+        """Change the drive torque (N m) from the next step on; ends a running torque profile."""
         value = float(torque)
         limit = self.params.load.max_torque
         if not math.isfinite(value):
@@ -187,6 +189,7 @@ class Simulator:
             raise ConfigError(
                 "load.drive_torque", f"|{value:g}| N m exceeds load.max_torque = {limit:g} N m"
             )
+        self._profile = None
         if value != self._torque:
             self._torque = value
             self._torque_changed = True  # q̈ is re-solved before the next step (never mid-kernel)
@@ -279,9 +282,30 @@ class Simulator:
 
     # --- advancing ----------------------------------------------------------------------
     def advance(self, n_samples: int) -> SampleBlock:
-        """Emit the next ``n_samples`` output samples (one kernel call, GIL released)."""
+        """Emit the next ``n_samples`` output samples (one kernel call, GIL released; one per
+        torque value while a torque profile changes the torque)."""
         if n_samples < 0:
             raise ValueError("n_samples must not be negative")
+        first = self._index
+        if self._profile is None:
+            raw = self._advance_raw(n_samples)
+        else:
+            parts = []
+            for count, torque in self._profile.segments(first, n_samples, self.sample_period):
+                if torque != self._torque:
+                    self._torque = torque
+                    self._torque_changed = True
+                parts.append(self._advance_raw(count))
+            raw = np.concatenate(parts, axis=1) if parts else self._advance_raw(0)
+            if n_samples and self._torque == self._profile.final and self.time > self._profile.end:
+                self._profile = None  # done: the torque stays at its final value
+        out = self._sensors.process(raw)
+        if self._sensors.oversampling > 1:
+            out[0] = (first + np.arange(n_samples)) * self.sample_period
+        return SampleBlock(out, self.sample_period)
+
+    def _advance_raw(self, n_samples: int) -> np.ndarray:
+        """The kernel's rows for the next ``n_samples`` output samples (``oversampling`` each)."""
         if self._torque_changed:
             self._torque_changed = False
             self._refresh_acceleration()
@@ -293,10 +317,7 @@ class Simulator:
         )
         self._index += done // over
         self._check(status)
-        out = self._sensors.process(raw)
-        if over > 1:
-            out[0] = (self._index - n_samples + np.arange(n_samples)) * self.sample_period
-        return SampleBlock(out, self.sample_period)
+        return raw
 
     def run(
         self,

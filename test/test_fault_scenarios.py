@@ -16,7 +16,7 @@ from gear_rig_sim.sweep import load_scenario, run_one
 SCENARIOS = Path(__file__).resolve().parents[1] / "config" / "scenarios"
 
 
-@pytest.mark.parametrize("name", ["diagnosis", "eccentricity", "bearing_fault"])
+@pytest.mark.parametrize("name", ["diagnosis", "eccentricity", "bearing_fault", "torque_profiles"])
 def test_every_run_is_valid_and_simulates(name: str) -> None:
     scenario = load_scenario(SCENARIOS / f"{name}.yaml")
     assert scenario.runs
