@@ -245,3 +245,22 @@ def test_faulty_tooth_is_outlined_on_its_wheel(tmp_path: Path) -> None:
     assert len(chunks) == 1 and chunks[0].is_static
     table = chunks[0].to_record_batch()
     assert table.column("LineStrips2D:labels").to_pylist() == [["crack: pinion tooth 3, severity 30%"]]
+
+
+def test_sender_errors_reach_the_caller_and_flush_waits(tmp_path: Path, run) -> None:  # type: ignore[no-untyped-def]
+    _, blocks = run
+    sink = viewer.RerunSink(default_params(), f"save:{tmp_path / 'e.rrd'}", max_batch=0.01)
+    sink.write(blocks[0])
+    sink.flush()  # returns once the sender thread has handed the batch to Rerun
+    assert sink.points_out > 0
+
+    def broken(*args: object) -> None:
+        raise RuntimeError("disk full")
+
+    sink._send_batch = broken  # type: ignore[method-assign]
+    sink.write(blocks[3])
+    with pytest.raises(viewer.GearRigError, match="failed to send: disk full"):
+        sink.flush()
+    with pytest.raises(viewer.GearRigError, match="failed to send"):
+        sink.close()  # the last partial bucket fails the same way, and the file is finished
+    sink.close()
