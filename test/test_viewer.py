@@ -264,3 +264,15 @@ def test_sender_errors_reach_the_caller_and_flush_waits(tmp_path: Path, run) -> 
     with pytest.raises(viewer.GearRigError, match="failed to send"):
         sink.close()  # the last partial bucket fails the same way, and the file is finished
     sink.close()
+
+
+def test_simulate_command_saves_a_recording(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from gear_rig_sim import cli
+
+    rrd = tmp_path / "run.rrd"
+    assert cli.main(["simulate", "--duration", "0.05", "--out", str(tmp_path / "run.npz"), "--rerun", f"save:{rrd}"]) == 0
+    data = viewer.read_rrd(rrd)
+    assert {spec.entity for spec in viewer.SERIES} <= set(data)
+    assert len(data[viewer.PINION][viewer.TIMELINE]) == 3  # frames at 0, 1/60 and 2/60 s
+    assert cli.main(["simulate", "--duration", "0.05", "--out", str(tmp_path / "b.npz"), "--rerun", "save:run.csv"]) == 2
+    assert "must end in .rrd" in capsys.readouterr().err
