@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import json
 import math
-import re
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -89,8 +88,13 @@ class RunCache:
         return self.base.with_overrides({**extra, **dict(overrides)})
 
     def get(self, model: str, overrides: Overrides = ()) -> SampleBlock:
-        """The run of ``model`` with ``overrides`` from rest over ``settings.duration`` s."""
-        key = (model, tuple(sorted(overrides)))
+        """The run of ``model`` with ``overrides`` from rest over ``settings.duration`` s.
+
+        Overrides equal to the base values are dropped first, so that one case named in
+        different ways (Fig. 10's case 1, Fig. 11's 1e6 N/m, Table 1) runs once.
+        """
+        base = self.base.to_flat()
+        key = (model, tuple(sorted((k, v) for k, v in overrides if base[k] != v)))
         if key not in self._runs:
             label = f"{model} " + " ".join(f"{k}={v:g}" for k, v in key[1])
             bar = ProgressBar(label.strip(), enabled=self.settings.show_progress)
@@ -128,6 +132,13 @@ def radial_acceleration(block: SampleBlock, params: Parameters, model: str, whee
     with np.errstate(invalid="ignore", divide="ignore"):
         a_r = (q[ix] * acc[ix] + q[iy] * acc[iy]) / r
     return np.where(r > 0.0, a_r, 0.0)
+
+
+def center_approach(block: SampleBlock, params: Parameters) -> np.ndarray:
+    """d - d' (m): how far the centres have come together (eq. 2); eq. 3 fails at d - (R1+R2)."""
+    d = params.mesh.center_distance
+    gap = np.hypot(block.column("x2") - block.column("x1") + d, block.column("y2") - block.column("y1"))
+    return np.asarray(d - gap)
 
 
 def contact_zones(block: SampleBlock, teeth: int, mask: np.ndarray) -> tuple[float, float, float]:
@@ -341,6 +352,7 @@ def figure_10(runs: RunCache, out: Path | None) -> Numbers:
         numbers[f"fig10.case{case}.r1_max_mm"] = 1e3 * float(r1.max())
         numbers[f"fig10.case{case}.r1_pp_steady_um"] = 1e6 * peak_to_peak(r1[mask])
         numbers[f"fig10.case{case}.speed_end"] = float(block.column("dtheta1")[-1])
+        numbers[f"fig10.case{case}.approach_max_mm"] = 1e3 * float(np.max(center_approach(block, runs.params())))
     p = runs.params()
     end_speed = numbers["fig10.case4.speed_end"]
     numbers["fig10.case4.mesh_cycles_per_step_end"] = end_speed * p.pinion.teeth * runs.settings.dt / (2.0 * math.pi)
@@ -486,6 +498,38 @@ FIGURE_FUNCTIONS: dict[int, Callable[[RunCache, Path | None], Numbers]] = {
 }
 
 
+def convergence(fine: RunCache, coarse: RunCache, out: Path | None) -> Numbers:
+    """The default step against a finer one: RMS difference of δ and r1 (new model, Table 1)
+    relative to their RMS, over the whole run from rest; drawn as ``convergence.png``."""
+    a, b = fine.get("new"), coarse.get("new")
+    numbers: Numbers = {}
+    for name, fa, fb in (("delta", a.column("mesh_deformation"), b.column("mesh_deformation")),
+                         ("r1", radius(a, 1), radius(b, 1))):
+        numbers[f"convergence.{name}_rms_rel"] = float(np.sqrt(np.mean((fb - fa) ** 2) / np.mean(fa**2)))
+    if out is not None:
+        plt = _pyplot()
+        fig, axes = plt.subplots(2, 1, figsize=(7, 5.5))
+        mesh_period = 2.0 * math.pi / (fine.params().pinion.teeth * float(a.column("dtheta1")[fine.steady(a)].mean()))
+        zoom = a.t >= a.t[-1] - 3.0 * mesh_period
+        early = a.t <= 2.0 * TRANSIENT
+        for runs, block, style in ((fine, a, "-"), (coarse, b, "--")):
+            label = f"dt = {runs.settings.dt:g} s"
+            axes[0].plot(_ms(block, zoom), 1e6 * block.column("mesh_deformation")[zoom], style, lw=0.9, label=label)
+            axes[1].plot(_ms(block, early), 1e3 * radius(block, 1)[early], style, lw=0.7, label=label)
+        axes[0].set_ylabel(r"$\delta$ ($\mu$m)")
+        axes[1].set_ylabel("$r_1$ (mm)")
+        axes[0].set_title(f"(a) mesh deformation, last 3 mesh periods; RMS difference over the run "
+                          f"{100 * numbers['convergence.delta_rms_rel']:.2f} %", fontsize=9)
+        axes[1].set_title(f"(b) pinion radial displacement from rest; RMS difference "
+                          f"{100 * numbers['convergence.r1_rms_rel']:.3f} %", fontsize=9)
+        for ax in axes:
+            ax.set_xlabel("time (ms)")
+            ax.legend(fontsize=8, loc="upper right")
+        fig.suptitle("Convergence: the paper's time step against the default one (new model, Table 1)", fontsize=10)
+        _save(fig, out, "convergence.png")
+    return numbers
+
+
 # --- conclusions -----------------------------------------------------------------------
 @dataclass(frozen=True)
 class Verdict:
@@ -589,9 +633,11 @@ def figure_functions(figures: Iterable[int]) -> list[Callable[[RunCache, Path | 
     return chosen
 
 
-def measure(settings: Settings, figures: Iterable[int] = FIGURES, out: Path | None = None) -> Numbers:
+def measure(
+    settings: Settings, figures: Iterable[int] = FIGURES, out: Path | None = None, runs: RunCache | None = None
+) -> Numbers:
     """Run the cases of ``figures`` and return their numbers (drawing them into ``out`` if given)."""
-    runs = RunCache(settings)
+    runs = RunCache(settings) if runs is None else runs
     numbers: Numbers = {}
     for func in figure_functions(figures):
         numbers.update(func(runs, out))
@@ -604,11 +650,14 @@ def reproduce(settings: Settings, out: Path | None, figures: Iterable[int] = FIG
     figures = tuple(figures)
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
-    numbers = measure(settings, figures, out)
+    fine = RunCache(settings)
+    numbers = measure(settings, figures, out, fine)
     verdicts = conclusions(numbers) if set(figures) == set(FIGURES) else []
     coarse = None
     if settings.dt != DEFAULT_DT:
-        coarse = measure(Settings(DEFAULT_DT, settings.duration, settings.window, settings.show_progress), figures)
+        coarse_runs = RunCache(Settings(DEFAULT_DT, settings.duration, settings.window, settings.show_progress))
+        coarse = measure(coarse_runs.settings, figures, None, coarse_runs)
+        numbers.update(convergence(fine, coarse_runs, out))
     result = Reproduction(settings, numbers, verdicts, coarse)
     if out is not None:
         (out / "key_numbers.json").write_text(json.dumps(as_json(result), indent=1) + "\n", encoding="utf-8")
@@ -640,10 +689,12 @@ def render_markdown(result: Reproduction) -> str:
     lines += [header, rule]
     for key, value in result.numbers.items():
         row = f"| `{key}` | {value:.6g} | {PAPER[key]:g} |" if key in PAPER else f"| `{key}` | {value:.6g} | |"
-        if coarse is not None:
+        if coarse is not None and key in coarse:
             other = coarse[key]
             diff = abs(other - value) / abs(value) if value else abs(other)
             row += f" {other:.6g} | {diff:.1e} |"
+        elif coarse is not None:
+            row += " | |"
         lines.append(row)
     if result.verdicts:
         lines += ["", "| conclusion | claim | holds in the model | evidence |", "|---|---|---|---|"]
@@ -659,10 +710,6 @@ def update_document(path: Path, result: Reproduction) -> None:
     if start < 0 or stop < start:
         raise ValueError(f"{path}: no generated block ({BEGIN} ... {END})")
     path.write_text(text[:start] + render_markdown(result).rstrip("\n") + text[stop + len(END):], encoding="utf-8")
-
-
-_ROW = re.compile(r"^\| `(?P<key>[^`]+)` \| (?P<value>[^|]+) \|[^|]*\|(?: (?P<coarse>[^|]+) \|)?")
-_VERDICT = re.compile(r"^\| (?P<n>[1-6]) \| [^|]+ \| (?P<holds>yes|no) \|")
 
 
 @dataclass(frozen=True)
@@ -682,12 +729,14 @@ def read_document(text: str) -> Stated:
     coarse: Numbers = {}
     verdicts: dict[int, bool] = {}
     for line in text[start:stop].splitlines():
-        if (m := _ROW.match(line)) is not None:
-            numbers[m["key"]] = float(m["value"])
-            if m["coarse"] is not None:
-                coarse[m["key"]] = float(m["coarse"])
-        elif (v := _VERDICT.match(line)) is not None:
-            verdicts[int(v["n"])] = v["holds"] == "yes"
+        cells = [cell.strip() for cell in line.strip().strip("|").split("|")]
+        if len(cells) >= 3 and cells[0].startswith("`"):
+            key = cells[0].strip("`")
+            numbers[key] = float(cells[1])
+            if len(cells) >= 4 and cells[3]:
+                coarse[key] = float(cells[3])
+        elif len(cells) == 4 and cells[0] in ("1", "2", "3", "4", "5", "6") and cells[2] in ("yes", "no"):
+            verdicts[int(cells[0])] = cells[2] == "yes"
     return Stated(numbers, coarse, verdicts)
 
 
