@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import itertools
 import math
 from typing import Any
 
@@ -13,8 +14,8 @@ from gear_rig_sim.errors import ConfigError
 from gear_rig_sim.faults import unbalance_response
 from gear_rig_sim.mesh import mesh_cycle, mesh_phase
 from gear_rig_sim.params import load_params
-from gear_rig_sim.simulator import SampleBlock, Simulator
 from gear_rig_sim.signals import CHANNELS
+from gear_rig_sim.simulator import SampleBlock, Simulator
 
 #: SHA-256 of the 22 contract channels of 0.02 s runs of the model before issue 7 (commit
 #: ba0f5cd, x86-64): with every fault off, the output must stay identical bit for bit.
@@ -56,7 +57,7 @@ def tacho_tsa(block: SampleBlock, channel: str, points: int = 400) -> np.ndarray
     starts = np.flatnonzero(block.column("tachometer"))
     x = block.column(channel)
     revs = []
-    for a, b in zip(starts[:-1], starts[1:]):
+    for a, b in itertools.pairwise(starts):
         revs.append(np.interp(np.linspace(a, b, points, endpoint=False), np.arange(a, b + 1), x[a : b + 1]))
     return np.mean(revs, axis=0)
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import pytest
 
 from gear_rig_sim import tooth_stiffness as ts
@@ -28,6 +30,6 @@ def test_root_crack_reduction_grows_with_depth() -> None:
     params = load_params(None, {})
     reductions = [ts.cracked_pair_reduction(params, "pinion", s) for s in (0.0, 0.25, 0.5, 0.75)]
     assert reductions[0] == 0.0
-    assert all(a < b for a, b in zip(reductions, reductions[1:]))
+    assert all(a < b for a, b in itertools.pairwise(reductions))
     assert 0.05 < reductions[2] < 0.3
     assert ts.cracked_pair_reduction(params, "gear", 0.5) > 0.0
