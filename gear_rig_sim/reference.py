@@ -3,7 +3,9 @@
 It is written independently of the kernels, as directly from the paper as possible: δ from
 eqs. 3-5 with arccos and arctan, its gradient from eqs. 19-26 (with eq. 24-25's bracket
 restored), the full 6×6 mass matrix of eq. 27, and a Newton iteration on a
-finite-difference Jacobian of the full residual, solved by ``numpy.linalg.solve``. The tests check the numba kernels
+finite-difference Jacobian of the full residual, solved by ``numpy.linalg.solve``. Tooth faults
+and backlash (docs/faults.md) are written pair by pair: the pairs in contact are listed from
+the pinion angle and summed. The tests check the numba kernels
 against it and the benchmark uses it as the in-run baseline.
 """
 
@@ -14,7 +16,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gear_rig_sim.faults import fault_terms
 from gear_rig_sim.params import Parameters
+
+#: (k_m in N/m, k_e in N): the mesh stiffness and the profile-error force of the pairs in contact.
+MeshTerms = tuple[float, float]
 
 
 @dataclass
@@ -39,6 +45,10 @@ class ReferenceModel:
         tors = self.model == "torsional"
         self.e1 = 0.0 if tors else pin.eccentricity
         self.e2 = 0.0 if tors else gear.eccentricity
+        self.fault_active, self.fault_tooth, self.fault_teeth, self.fault_reduction, self.fault_error = (
+            fault_terms(params)
+        )
+        self.backlash = params.backlash.width if params.backlash.enabled else None
 
     # --- eqs. 2-6 and 19-26 ------------------------------------------------------------
     def angles(self, q: np.ndarray) -> tuple[float, float]:
@@ -98,18 +108,34 @@ class ReferenceModel:
             - dist * math.sin(alpha)
         ) / self.p.mesh.base_pitch
 
-    def stiffness(self, q: np.ndarray) -> float:
-        """Square-wave mesh stiffness of Fig. 4 at the phase N1 θ1 / 2π."""
-        phase = (self.p.pinion.teeth * q[2] / (2 * math.pi)) % 1.0
-        mesh = self.p.mesh
-        return mesh.stiffness_two_pair if phase < self.contact_ratio(q) - 1.0 else mesh.stiffness_one_pair
+    def stiffness(self, q: np.ndarray) -> MeshTerms:
+        """(k_m, k_e) of the square wave of Fig. 4 at the phase N1 θ1 / 2π."""
+        return self.mesh_terms(q[2], self.contact_ratio(q))
 
-    def stiffness_between(self, q0: np.ndarray, q1: np.ndarray) -> float:
-        """The square wave in the middle of the rotation from q0 to q1 (contact ratio at q1)."""
-        mid = 0.5 * (q0[2] + q1[2])
-        phase = (self.p.pinion.teeth * mid / (2 * math.pi)) % 1.0
+    def stiffness_between(self, q0: np.ndarray, q1: np.ndarray) -> MeshTerms:
+        """(k_m, k_e) in the middle of the rotation from q0 to q1 (contact ratio at q1)."""
+        return self.mesh_terms(0.5 * (q0[2] + q1[2]), self.contact_ratio(q1))
+
+    def mesh_terms(self, theta1: float, m_p: float) -> MeshTerms:
+        """Mesh stiffness k_m = Σ k_i (N/m) and profile-error force k_e = Σ k_i e_i (N) of the
+        tooth pairs in contact at the pinion angle ``theta1`` (docs/faults.md): the pair that
+        entered at the start of the current mesh cycle, and in the two-pair zone the one
+        before it; k_u/2 each in the two-pair zone, k_l alone; the faulty tooth's pair with
+        (1 - r) k_i and e_i = e."""
+        position = self.p.pinion.teeth * theta1 / (2 * math.pi)
+        cycle = math.floor(position)
         mesh = self.p.mesh
-        return mesh.stiffness_two_pair if phase < self.contact_ratio(q1) - 1.0 else mesh.stiffness_one_pair
+        two = position - cycle < m_p - 1.0
+        cycles = (cycle, cycle - 1) if two else (cycle,)
+        k_pair = 0.5 * mesh.stiffness_two_pair if two else mesh.stiffness_one_pair
+        k_total = e_total = 0.0
+        for n in cycles:
+            k, e = k_pair, 0.0
+            if self.fault_active and n % self.fault_teeth == self.fault_tooth:
+                k, e = k_pair * (1.0 - self.fault_reduction), self.fault_error
+            k_total += k
+            e_total += k * e
+        return k_total, e_total
 
     def crossing(self, q0: np.ndarray, q1: np.ndarray) -> float:
         """Fraction of the rotation q0 → q1 before the first change of contact (1: none)."""
@@ -146,12 +172,24 @@ class ReferenceModel:
                 m[i, i] = 1.0
         return m
 
-    def internal_force(self, q: np.ndarray, v: np.ndarray, k_mesh: float) -> np.ndarray:
+    def mesh_force(self, q: np.ndarray, v: np.ndarray, mesh: MeshTerms) -> float:
+        """F = k_m δ - k_e + c_m δ̇ (N); with backlash compressive only, on the drive flank
+        while k_m δ > k_e and on the back flank beyond δ = -b (docs/faults.md)."""
+        k, ke = mesh
+        delta = self.delta(q)
+        damping = self.p.mesh.damping * float(self.gradient(q) @ v)
+        if self.backlash is None:
+            return k * delta - ke + damping
+        if k * delta - ke > 0.0:
+            return max(k * delta - ke + damping, 0.0)
+        if delta < -self.backlash:
+            return min(k * (delta + self.backlash) + damping, 0.0)
+        return 0.0
+
+    def internal_force(self, q: np.ndarray, v: np.ndarray, mesh: MeshTerms) -> np.ndarray:
         """N(q, q̇) of eq. 28 (bearing, centrifugal, damping and mesh terms)."""
         pin, gear = self.p.pinion, self.p.gear
-        g = self.gradient(q)
-        force = k_mesh * self.delta(q) + self.p.mesh.damping * float(g @ v)
-        n = force * g
+        n = self.mesh_force(q, v, mesh) * self.gradient(q)
         for base, body, eps in ((0, pin, self.e1), (3, gear, self.e2)):
             th, om = q[base + 2], v[base + 2]
             n[base] += -body.mass * eps * om * om * math.cos(th) + body.radial_damping * v[base]
@@ -163,14 +201,14 @@ class ReferenceModel:
             n[[0, 1, 3, 4]] = 0.0
         return n
 
-    def residual(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, k_mesh: float, torque: float) -> np.ndarray:
+    def residual(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, mesh: MeshTerms, torque: float) -> np.ndarray:
         """M(q) a + N(q, v) - f (eqs. 27-28)."""
         f = np.array([0.0, 0.0, torque, 0.0, 0.0, 0.0])
-        return self.mass_matrix(q) @ a + self.internal_force(q, v, k_mesh) - f
+        return self.mass_matrix(q) @ a + self.internal_force(q, v, mesh) - f
 
 
-def _newmark_part(model: ReferenceModel, s: ReferenceState, torque: float, dt: float, k_mesh: float) -> ReferenceState:
-    """One Newmark step of ``dt`` with the mesh stiffness held at ``k_mesh``: Newton iteration
+def _newmark_part(model: ReferenceModel, s: ReferenceState, torque: float, dt: float, mesh: MeshTerms) -> ReferenceState:
+    """One Newmark step of ``dt`` with the mesh terms held at ``mesh``: Newton iteration
     on a finite-difference Jacobian of the whole residual (6×6, formed once per step)."""
     beta, gamma = model.p.integrator.beta, model.p.integrator.gamma
     h = dt * s.v + dt * dt * (0.5 - beta) * s.a
@@ -178,7 +216,7 @@ def _newmark_part(model: ReferenceModel, s: ReferenceState, torque: float, dt: f
     a = s.a.copy()
 
     def res(acc: np.ndarray) -> np.ndarray:
-        return model.residual(s.q + h + beta * dt * dt * acc, w + gamma * dt * acc, acc, k_mesh, torque)
+        return model.residual(s.q + h + beta * dt * dt * acc, w + gamma * dt * acc, acc, mesh, torque)
 
     r = res(a)
     jac = np.empty((6, 6))
@@ -214,9 +252,9 @@ def reference_step(model: ReferenceModel, s: ReferenceState, torque: float, dt: 
 
 
 def reference_initial(
-    model: ReferenceModel, q: np.ndarray, v: np.ndarray, torque: float, k_mesh: float | None = None
+    model: ReferenceModel, q: np.ndarray, v: np.ndarray, torque: float, mesh: MeshTerms | None = None
 ) -> ReferenceState:
-    """The state (q, v) with its consistent acceleration (stiffness at q unless given)."""
-    k = model.stiffness(q) if k_mesh is None else k_mesh
+    """The state (q, v) with its consistent acceleration (mesh terms at q unless given)."""
+    k = model.stiffness(q) if mesh is None else mesh
     rhs = -model.residual(q, v, np.zeros(6), k, torque)
     return ReferenceState(q.copy(), v.copy(), np.linalg.solve(model.mass_matrix(q), rhs))

@@ -14,6 +14,7 @@ from gear_rig_sim.errors import ConfigError
 from gear_rig_sim.faults import unbalance_response
 from gear_rig_sim.mesh import mesh_cycle, mesh_phase
 from gear_rig_sim.params import load_params
+from gear_rig_sim.reference import ReferenceModel, reference_initial, reference_step
 from gear_rig_sim.signals import CHANNELS
 from gear_rig_sim.simulator import SampleBlock, Simulator
 
@@ -175,3 +176,35 @@ def test_chip_lowers_the_stiffness_only_while_the_tooth_is_in_mesh() -> None:
 def test_fault_parameters_are_validated_by_name(overrides: dict[str, Any], key: str) -> None:
     with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
         load_params(None, overrides)
+
+
+@pytest.mark.parametrize(
+    "fault",
+    [
+        {"fault.type": "chip", "fault.severity": 0.5, "fault.tooth": 0},
+        {"fault.type": "chip", "fault.severity": 0.5, "fault.wheel": "gear", "fault.tooth": 29},
+        {"fault.type": "pitting", "fault.profile_error": 2e-7, "backlash.enabled": True, "backlash.width": 1e-7},
+    ],
+)
+def test_faulty_kernel_matches_the_reference(fault: dict[str, Any]) -> None:
+    """2200 steps from rest, with the faulty tooth in mesh, against the NumPy reference."""
+    p = load_params(None, {"output.sample_rate": 1e6, "integrator.tolerance": 1e-12, **fault})
+    n = 2200
+    block = Simulator(p).advance(n)
+    ref = ReferenceModel(p)
+    state = reference_initial(ref, np.zeros(6), np.zeros(6), p.load.drive_torque)
+    qs = [state.q]
+    for _ in range(n - 1):
+        state = reference_step(ref, state, p.load.drive_torque, p.integrator.dt)
+        qs.append(state.q)
+    expected = np.array(qs).T
+    scale = np.abs(expected).max(axis=1) + 1e-30
+    assert np.all(np.abs(block.data[1:7] - expected).max(axis=1) / scale < 1e-6)
+    assert len(np.unique(block.column("mesh_stiffness"))) >= 2
+    if fault.get("backlash.enabled"):  # the pitted tooth bounces: every contact state occurs
+        assert set(np.unique(block.column("contact_state"))) == {-1.0, 0.0, 1.0}
+    terms = [ref.stiffness(q) for q in expected.T]
+    forces = np.array([ref.mesh_force(q, v, m) for q, v, m in zip(expected.T, block.data[7:13].T, terms)])
+    same = block.column("mesh_stiffness") == np.array([k for k, _ in terms])  # not at a switch
+    assert np.mean(same) > 0.95
+    assert np.abs(block.column("mesh_force") - forces)[same].max() < 1e-3 * np.abs(forces).max()
