@@ -34,6 +34,13 @@ Long runs: θ1 and θ2 are kept as compensated (Kahan) sums hi + lo, and the rot
 δ, u = R1 θ1 + R2 θ2, is integrated from the increments, so δ keeps full precision however
 large θ grows.
 
+Faults (docs/faults.md, gear_rig_sim.faults), behind constants that are 0 for the paper's
+model: with C_FAULT the stiffness of a part comes from the pairs in contact, one of them
+perhaps the faulty tooth's (its changes fall on the changes of contact, where the step is
+split anyway), and the mesh force is k_m δ - k_e + c_m δ̇ with the profile-error force k_e;
+with C_BACKLASH the force is compressive only (drive flank, or back flank beyond the
+backlash) and the tangent drops the mesh term while the teeth are apart.
+
 Kernels never raise: they return a status (:data:`OK`, :data:`NOT_CONVERGED`,
 :data:`BAD_GEOMETRY`, :data:`NOT_FINITE`) and the simulator turns it into an exception.
 """

@@ -1,0 +1,24 @@
+"""The live rig follows a torque profile from its parameters; a torque command ends it."""
+
+from __future__ import annotations
+
+import pytest
+from test_node import _rig
+
+from gear_rig_sim import messages as m
+
+
+def test_rig_follows_a_ramp_and_a_command_ends_it() -> None:
+    rig, transport, sink = _rig(**{
+        "load.drive_torque": 20.0, "profile.type": "ramp", "profile.start": 0.0,
+        "profile.duration": 0.04, "profile.torque": 40.0,
+    })
+    for _ in range(2):
+        transport.time += 0.01
+        rig.tick()
+    assert rig.sim.torque == pytest.approx(30.0, abs=0.1)  # half way at 0.02 s
+    assert sink.torques == pytest.approx([20.0, 25.0], abs=0.1)  # the torque at each block start
+    transport.subscriptions["~/torque_cmd"](m.float64_msg(10.0))
+    transport.time += 0.03
+    rig.tick()
+    assert rig.sim.torque == 10.0 and transport.of("~/joint_states")[-1].effort[0] == 10.0
