@@ -65,6 +65,8 @@ class SensorChain:
         ``raw`` holds R samples per output sample (R = ``oversampling``); it is modified in
         place. The tachometer row is filled; the ``t`` row of the result is the caller's.
         """
+        if raw.shape[1] == 0:
+            return raw[:, :0].copy()
         if self.noise_sigma > 0.0:
             n = raw.shape[1]
             raw[list(ACCEL_ROWS)] += self.noise_sigma * self._rng.standard_normal((n, len(ACCEL_ROWS))).T

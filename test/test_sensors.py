@@ -65,7 +65,9 @@ def test_anti_alias_filter_stops_what_would_alias() -> None:
 def test_oversampled_run_keeps_the_time_grid_and_the_motion() -> None:
     base = {"initial.state": "steady"}
     plain = Simulator(load_params(None, base)).run(0.01)
-    over = Simulator(load_params(None, {**base, "sensor.oversampling": 4})).run(0.01)
+    sim = Simulator(load_params(None, {**base, "sensor.oversampling": 4}))
+    assert len(sim.advance(0)) == 0  # what the live rig does first
+    over = sim.run(0.01)
     assert np.array_equal(plain.t, over.t)
     assert np.allclose(over.column("theta1"), plain.column("theta1"), rtol=1e-6, atol=1e-9)
     with pytest.raises(Exception, match="sensor.oversampling"):
