@@ -22,6 +22,10 @@ right away, the samples not computed before its arrival, already feels it; non-f
 as dropped. The kernel releases the GIL; on the ``dds`` side commands are received by Cyclone's
 own threads while the kernel runs, on the ``rclpy`` side by the executor's second thread.
 
+Torque profiles (gear_rig_sim.profiles): ``profile.*`` in the parameters run from the start;
+setting ``profile.*`` ROS parameters while the rig runs starts that step or ramp from the
+present torque, ``profile.start`` s later; a torque command ends a running profile.
+
 SIGINT and SIGTERM stop the rig gracefully: the last (partial) block is published, the sinks
 are closed, the transport is shut down and the process exits with status 0.
 """
@@ -45,7 +49,7 @@ from typing import Any, Protocol
 from gear_rig_sim import messages as msgs
 from gear_rig_sim.errors import ConfigError, GearRigError
 from gear_rig_sim.messages import TOPICS
-from gear_rig_sim.params import Parameters
+from gear_rig_sim.params import Parameters, Profile
 from gear_rig_sim.simulator import SampleBlock, Simulator, samples_in
 from gear_rig_sim.transport.base import Publisher, Transport, make_transport, resolve_backend
 
@@ -55,8 +59,11 @@ MAX_CATCHUP_TICKS = 10
 #: Wall-clock period of ``/diagnostics``, s.
 DIAGNOSTICS_PERIOD = 1.0
 
-#: Parameters that may change while the rig runs (through ROS parameters).
-LIVE_PARAMETERS = ("load.drive_torque", "rig.real_time_factor")
+#: Parameters that may change while the rig runs (through ROS parameters). Setting any
+#: ``profile.*`` starts that torque profile (gear_rig_sim.profiles) from the present torque,
+#: ``profile.start`` seconds of simulated time after the change.
+PROFILE_PARAMETERS = ("profile.type", "profile.start", "profile.duration", "profile.torque")
+LIVE_PARAMETERS = ("load.drive_torque", "rig.real_time_factor", *PROFILE_PARAMETERS)
 
 
 class Sink(Protocol):
@@ -135,6 +142,7 @@ class Rig:
         self._lock = threading.Lock()
         self._pending_torque: tuple[float, float] | None = None  # (value, wall time received)
         self._pending_rtf: float | None = None
+        self._pending_profile: Profile | None = None
         self._stopping = threading.Event()
         self._tick_lock = threading.RLock()
         self._running = False  # between run()'s start and finish(): commands trigger ticks
@@ -179,6 +187,13 @@ class Rig:
                 self._pending_torque = (float(changes["load.drive_torque"]), self.transport.now())
             if "rig.real_time_factor" in changes:
                 self._pending_rtf = float(changes["rig.real_time_factor"])
+            profile = {k: changes[k] for k in PROFILE_PARAMETERS if k in changes}
+            if profile:
+                try:
+                    self.params = self.params.with_overrides(profile)
+                except ConfigError as exc:
+                    return str(exc)
+                self._pending_profile = self.params.profile
         return None
 
     def request_stop(self) -> None:
@@ -222,6 +237,9 @@ class Rig:
         with self._lock:
             torque, self._pending_torque = self._pending_torque, None
             rtf, self._pending_rtf = self._pending_rtf, None
+            profile, self._pending_profile = self._pending_profile, None
+        if profile is not None:
+            self.sim.start_torque_profile(profile.type, profile.torque, profile.start, profile.duration)
         if rtf is not None and rtf != self._rtf:
             self._rtf = rtf
             self._anchor(self.transport.now())

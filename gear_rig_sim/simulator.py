@@ -194,6 +194,21 @@ class Simulator:
             self._torque = value
             self._torque_changed = True  # q̈ is re-solved before the next step (never mid-kernel)
 
+    def start_torque_profile(self, kind: str, torque: float, start: float, duration: float) -> None:
+        """Begin a ``step`` or ``ramp`` (gear_rig_sim.profiles) from the present torque to
+        ``torque`` (N m), ``start`` s from now, ramps lasting ``duration`` s; ``none`` ends a
+        running profile."""
+        if kind == "none":
+            self._profile = None
+            return
+        limit = self.params.load.max_torque
+        if not math.isfinite(torque) or abs(torque) > limit:
+            raise ConfigError("profile.torque", f"{torque!r} N m must be finite and within +/-{limit:g} N m")
+        if kind not in ("step", "ramp") or not (start >= 0.0 and (kind == "step" or duration > 0.0)):
+            raise ConfigError("profile.type", f"no such profile: {kind!r} from {start!r} s lasting {duration!r} s")
+        length = duration if kind == "ramp" else 0.0
+        self._profile = TorqueProfile(kind, self._torque, float(torque), self.time + start, length)
+
     @property
     def iterations(self) -> int:
         """Newton iterations spent since the start (a measure of the kernel's work)."""

@@ -22,3 +22,17 @@ def test_rig_follows_a_ramp_and_a_command_ends_it() -> None:
     transport.time += 0.03
     rig.tick()
     assert rig.sim.torque == 10.0 and transport.of("~/joint_states")[-1].effort[0] == 10.0
+
+
+def test_profile_parameters_start_a_ramp_from_the_present_torque() -> None:
+    rig, transport, _ = _rig(**{"load.drive_torque": 20.0})
+    transport.time += 0.01
+    rig.tick()
+    assert transport.handler({"profile.torque": 500.0}) is not None  # beyond load.max_torque
+    assert transport.handler({"profile.type": "ramp", "profile.duration": 0.02, "profile.torque": 30.0}) is None
+    transport.time += 0.01
+    rig.tick()
+    assert rig.sim.torque == pytest.approx(25.0, abs=0.1)  # half way, 0.01 s after the change
+    transport.time += 0.02
+    rig.tick()
+    assert rig.sim.torque == 30.0
