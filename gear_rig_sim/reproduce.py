@@ -37,7 +37,6 @@ END = "<!-- END generated -->"
 #: Output sample rate of every run, Hz (100 samples per mesh period at the paper's speed).
 SAMPLE_RATE = 1.0e5
 DEFAULT_DT = 1.0e-6  #: s, the project's default step
-PAPER_DT = 1.0e-9  #: s, the paper's step (section 4)
 #: The free radial vibration from rest has died out after about this long, s (Fig. 11).
 TRANSIENT = 0.02
 FIGURES = (5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15)
@@ -116,7 +115,8 @@ def radial_acceleration(block: SampleBlock, params: Parameters, model: str, whee
     """Acceleration of a wheel centre along its radial displacement, (x ẍ + y ÿ)/r, m/s².
 
     q̈ is solved from the equations of motion (eqs. 27-28) at each sample with the sample's
-    mesh stiffness, through :class:`~gear_rig_sim.reference.ReferenceModel`.
+    mesh stiffness, through :class:`~gear_rig_sim.reference.ReferenceModel`; the paper's cases
+    have no tooth fault, so the profile-error force k_e is zero.
     """
     ref = ReferenceModel(params, model)
     q, v = block.data[1:7], block.data[7:13]
@@ -125,7 +125,7 @@ def radial_acceleration(block: SampleBlock, params: Parameters, model: str, whee
     zero = np.zeros(6)
     acc = np.empty((6, len(block)))
     for i in range(len(block)):
-        rhs = -ref.residual(q[:, i], v[:, i], zero, float(k_mesh[i]), torque)
+        rhs = -ref.residual(q[:, i], v[:, i], zero, (float(k_mesh[i]), 0.0), torque)
         acc[:, i] = np.linalg.solve(ref.mass_matrix(q[:, i]), rhs)
     ix, iy = 3 * (wheel - 1), 3 * (wheel - 1) + 1
     r = np.hypot(q[ix], q[iy])
