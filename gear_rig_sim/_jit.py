@@ -4,16 +4,46 @@
 while a kernel advances), ``cache=True`` (a second process starts warm) and no ``fastmath``:
 the angle bookkeeping relies on compensated (Kahan) sums that reassociation would destroy.
 Set ``NUMBA_DISABLE_JIT=1`` to run the kernels as plain Python (slow; for coverage and debugging).
+
+numba keys its on-disk cache on the file of the decorated function only, so an edit to an
+inlined helper in another module (mesh.py, geometry.py, faults.py …) would leave a stale
+kernel in the cache. Unless ``NUMBA_CACHE_DIR`` is set, the cache therefore lives in a folder
+named after a digest of the package's sources (under ``$XDG_CACHE_HOME`` or ``~/.cache``):
+any change of the sources compiles afresh, once.
 """
 
 from __future__ import annotations
 
+import hashlib
+import os
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, TypeVar
 
 import numba
 
 F = TypeVar("F", bound=Callable[..., Any])
+
+def _source_digest() -> str:
+    digest = hashlib.sha256(numba.__version__.encode())
+    for path in sorted(Path(__file__).parent.rglob("*.py")):
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def _use_source_keyed_cache() -> None:
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    folder = base / "gear_rig_sim" / f"numba-{_source_digest()}"
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return  # numba's own default (beside the sources) still works
+    numba.config.CACHE_DIR = str(folder)
+
+
+_use_source_keyed_cache()
 
 JIT_OPTIONS: dict[str, Any] = {"nopython": True, "nogil": True, "cache": True, "error_model": "numpy"}
 
