@@ -358,15 +358,20 @@ def figure_10(runs: RunCache, out: Path | None) -> Numbers:
     numbers["fig10.case4.mesh_cycles_per_step_end"] = end_speed * p.pinion.teeth * runs.settings.dt / (2.0 * math.pi)
     if out is not None:
         plt = _pyplot()
-        fig, ax = plt.subplots(figsize=(7, 4))
+        fig, axes = plt.subplots(2, 1, figsize=(7, 6.5), sharex=True)
         for case, block in blocks.items():
             c1, c2, cm, ct = DAMPING_CASES[case]
             label = f"Case {case} ($c_1$={c1:g}, $c_2$={c2:g}, $c_m$={cm:g} N s/m, $c_{{t1}}$=$c_{{t2}}$={ct:g} N m s)"
-            ax.plot(_ms(block), 1e3 * radius(block, 1), lw=0.6, label=label)
-        ax.set_xlabel("time (ms)")
-        ax.set_ylabel("$r_1$ (mm)")
-        ax.legend(fontsize=7, loc="lower right")
-        ax.set_title("Fig. 10: pinion radial displacement for the damping cases", fontsize=10)
+            axes[0].plot(_ms(block), 1e3 * radius(block, 1), lw=0.6, label=label)
+            axes[1].plot(_ms(block), block.column("dtheta1"), lw=0.8, label=label)
+        axes[0].set_ylabel("$r_1$ (mm)")
+        axes[0].set_title("(a) pinion radial displacement", fontsize=9)
+        axes[1].set_yscale("log")
+        axes[1].set_ylabel(r"$\dot\theta_1$ (rad/s)")
+        axes[1].set_title("(b) pinion speed (case 4: no torsional damping, the speed grows without bound)", fontsize=9)
+        axes[1].set_xlabel("time (ms)")
+        axes[1].legend(fontsize=7, loc="lower right")
+        fig.suptitle("Fig. 10: the damping cases", fontsize=10)
         _save(fig, out, "fig10_damping.png")
     return numbers
 
