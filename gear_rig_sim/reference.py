@@ -258,3 +258,15 @@ def reference_initial(
     k = model.stiffness(q) if mesh is None else mesh
     rhs = -model.residual(q, v, np.zeros(6), k, torque)
     return ReferenceState(q.copy(), v.copy(), np.linalg.solve(model.mass_matrix(q), rhs))
+
+
+def reference_trajectory(model: ReferenceModel, n_steps: int) -> np.ndarray:
+    """q at the start and after each of ``n_steps - 1`` steps from rest (undeformed, q = 0),
+    shape (6, n_steps): the kernel's first ``n_steps`` output samples at one sample per step."""
+    p = model.p
+    state = reference_initial(model, np.zeros(6), np.zeros(6), p.load.drive_torque)
+    qs = [state.q]
+    for _ in range(n_steps - 1):
+        state = reference_step(model, state, p.load.drive_torque, p.integrator.dt)
+        qs.append(state.q)
+    return np.array(qs).T

@@ -9,7 +9,7 @@ import pytest
 
 from gear_rig_sim.errors import ConfigError, SimulationError
 from gear_rig_sim.params import default_params
-from gear_rig_sim.reference import ReferenceModel, reference_initial, reference_step
+from gear_rig_sim.reference import ReferenceModel, reference_trajectory
 from gear_rig_sim.simulator import Simulator
 
 
@@ -24,12 +24,7 @@ def test_kernel_matches_reference(model: str, eccentricity: float) -> None:
     n = 2200
     block = Simulator(p, model).advance(n)
     ref = ReferenceModel(p, model)
-    state = reference_initial(ref, np.zeros(6), np.zeros(6), p.load.drive_torque)
-    qs = [state.q]
-    for _ in range(n - 1):
-        state = reference_step(ref, state, p.load.drive_torque, p.integrator.dt)
-        qs.append(state.q)
-    expected = np.array(qs).T
+    expected = reference_trajectory(ref, n)
     scale = np.abs(expected).max(axis=1) + 1e-30
     assert np.all(np.abs(block.data[1:7] - expected).max(axis=1) / scale < 1e-7)
     assert np.count_nonzero(np.diff(block.column("mesh_stiffness"))) >= 1

@@ -14,7 +14,7 @@ from gear_rig_sim.errors import ConfigError
 from gear_rig_sim.faults import unbalance_response
 from gear_rig_sim.mesh import mesh_cycle, mesh_phase
 from gear_rig_sim.params import load_params
-from gear_rig_sim.reference import ReferenceModel, reference_initial, reference_step
+from gear_rig_sim.reference import ReferenceModel, reference_trajectory
 from gear_rig_sim.signals import CHANNELS
 from gear_rig_sim.simulator import SampleBlock, Simulator
 
@@ -192,12 +192,7 @@ def test_faulty_kernel_matches_the_reference(fault: dict[str, Any]) -> None:
     n = 2200
     block = Simulator(p).advance(n)
     ref = ReferenceModel(p)
-    state = reference_initial(ref, np.zeros(6), np.zeros(6), p.load.drive_torque)
-    qs = [state.q]
-    for _ in range(n - 1):
-        state = reference_step(ref, state, p.load.drive_torque, p.integrator.dt)
-        qs.append(state.q)
-    expected = np.array(qs).T
+    expected = reference_trajectory(ref, n)
     scale = np.abs(expected).max(axis=1) + 1e-30
     assert np.all(np.abs(block.data[1:7] - expected).max(axis=1) / scale < 1e-6)
     assert len(np.unique(block.column("mesh_stiffness"))) >= 2
