@@ -829,8 +829,9 @@ class _StopRequest:
             signal.signal(sig, handler)
 
 
-#: Samples per kernel call in :func:`record_simulation` (0.2 s at 50 kHz).
-BLOCK_SAMPLES = 10000
+#: Samples per kernel call in :func:`record_simulation` (50 ms at 50 kHz): small enough that
+#: the writer thread, which overlaps the next kernel call, has little left at the end.
+BLOCK_SAMPLES = 2500
 
 
 def record_simulation(
