@@ -186,8 +186,8 @@ def _mypy(tmp_path: Path, *targets: str) -> subprocess.CompletedProcess[str]:
 
 
 def test_rclpy_side_type_checks_against_rclpy_sources(tmp_path: Path) -> None:
-    if importlib.util.find_spec("mypy") is None:
-        pytest.skip("mypy is not installed")
+    # mypy and rclpy-intellisense are test dependencies (setup.py extra "test"): no skipping.
+    assert importlib.util.find_spec("mypy") is not None, "mypy is a test dependency"
     bad = tmp_path / "bad_call.py"
     bad.write_text(
         "from rclpy.node import Node\n\n\ndef f(node: Node) -> None:\n"
