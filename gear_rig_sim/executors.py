@@ -17,13 +17,15 @@ from __future__ import annotations
 
 import multiprocessing
 import signal
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from collections.abc import Callable, Iterator, Sequence
 from types import TracebackType
 from typing import Any, Protocol, runtime_checkable
 
 from gear_rig_sim.errors import ConfigError
 from gear_rig_sim.storage import Location
-from gear_rig_sim.sweep import RunSpec, run_at, warm_up
+from gear_rig_sim.sweep import FAILED, RunSpec, manifest_row, run_at, warm_up
 
 Row = dict[str, Any]
 
@@ -51,42 +53,83 @@ def _pool_init() -> None:
     warm_up()
 
 
-def _run_packed(args: tuple[RunSpec, Location]) -> Row:
-    return run_at(*args)
+def _noted(row: Row, attempt: int) -> Row:
+    """A finished run's row, noting a retry after a lost worker."""
+    if not attempt:
+        return row
+    note = f"done on attempt {attempt + 1}, after a worker process died"
+    return {**row, "message": f"{row['message']}; {note}" if row["message"] else note}
 
 
 class LocalExecutor:
-    """``workers`` spawn processes on this machine (:mod:`multiprocessing`)."""
+    """``workers`` spawn processes on this machine (:mod:`concurrent.futures`).
+
+    A worker that dies (killed, out of memory) breaks the pool; the runs that had not
+    finished then go again on a fresh pool, each at most ``retries`` more times, and a run
+    done after such a loss says so in its message, as with ``dask``.
+    """
 
     name = "local"
 
-    def __init__(self, workers: int = 1) -> None:
+    def __init__(self, workers: int = 1, retries: int = 2) -> None:
         if workers < 1:
             raise ConfigError("workers", f"must be at least 1 (got {workers})")
         self.workers = workers
-        self._pool: Any = None
+        self.retries = retries
+        self._pool: ProcessPoolExecutor | None = None
+
+    def _start(self) -> ProcessPoolExecutor:
+        context = multiprocessing.get_context("spawn")
+        return ProcessPoolExecutor(self.workers, mp_context=context, initializer=_pool_init)
 
     def __enter__(self) -> LocalExecutor:
-        self._pool = multiprocessing.get_context("spawn").Pool(self.workers, initializer=_pool_init)
+        self._pool = self._start()
         return self
+
+    def _stop(self, at_once: bool) -> None:
+        pool, self._pool = self._pool, None
+        if pool is None:
+            return
+        if at_once:  # an exception (SIGINT/SIGTERM) is leaving: do not wait for running runs
+            for process in list(getattr(pool, "_processes", {}).values()):
+                process.terminate()
+        pool.shutdown(wait=True, cancel_futures=at_once)
 
     def __exit__(
         self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
     ) -> None:
-        if self._pool is None:
-            return
-        if exc is None:
-            self._pool.close()
-        else:
-            self._pool.terminate()
-        self._pool.join()
-        self._pool = None
+        self._stop(at_once=exc is not None)
 
     def run(self, specs: Sequence[RunSpec], location: Location) -> Iterator[Row]:
-        """Runs in the pool, rows as they finish."""
+        """Runs in the pool, rows as they finish (runs lost with a dead worker go again)."""
         if self._pool is None:
             raise RuntimeError("LocalExecutor.run outside 'with'")
-        yield from self._pool.imap_unordered(_run_packed, [(spec, location) for spec in specs])
+        pending = {self._pool.submit(run_at, spec, location): (spec, 0) for spec in specs}
+        while pending:
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            lost: list[tuple[RunSpec, int]] = []
+            for future in done:
+                spec, attempt = pending.pop(future)
+                if isinstance(future.exception(), BrokenProcessPool):
+                    lost.append((spec, attempt))
+                else:
+                    yield _noted(future.result(), attempt)
+            if not lost:
+                continue
+            # The pool is broken: every run not finished by now fails with it.
+            for future in list(pending):
+                spec, attempt = pending.pop(future)
+                if future.done() and future.exception() is None:
+                    yield _noted(future.result(), attempt)
+                else:
+                    lost.append((spec, attempt))
+            self._stop(at_once=True)
+            self._pool = self._start()
+            for spec, attempt in lost:
+                if attempt < self.retries:
+                    pending[self._pool.submit(run_at, spec, location)] = (spec, attempt + 1)
+                else:
+                    yield manifest_row(spec, FAILED, f"its worker process died {attempt + 1} times")
 
 
 def _dask(workers: int, scheduler: str | None, retries: int) -> Executor:
@@ -101,7 +144,7 @@ def _dask(workers: int, scheduler: str | None, retries: int) -> Executor:
 
 #: Executor name → factory(workers, scheduler, retries).
 EXECUTORS: dict[str, Callable[[int, str | None, int], Executor]] = {
-    "local": lambda workers, scheduler, retries: LocalExecutor(workers),
+    "local": lambda workers, scheduler, retries: LocalExecutor(workers, retries),
     "dask": _dask,
 }
 

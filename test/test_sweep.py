@@ -188,3 +188,42 @@ def test_sigterm_stops_a_sweep_and_marks_the_rest_interrupted(tmp_path: Path) ->
     assert any(row["status"] == INTERRUPTED for row in rows)
     assert not list(out.glob(".*.part"))
     assert (out / MANIFEST_JSON).exists()
+
+
+def test_a_killed_worker_process_does_not_hang_the_local_sweep(tmp_path: Path) -> None:
+    """The run whose worker dies goes again on a fresh pool; the others are kept."""
+    import os
+    import signal
+    import threading
+    import time
+
+    scenario = tmp_path / "kill.yaml"
+    scenario.write_text(
+        "name: kill\nduration: 0.2\nset: {output.sample_rate: 5000.0}\nruns:\n"
+        "  - {name: long, set: {integrator.dt: 5.0e-8}}\n  - {name: short}\n"
+    )
+    out = tmp_path / "out"
+    killed: list[int] = []
+    stop = threading.Event()
+
+    def kill_the_long_run() -> None:  # its recorder's temporary file names the worker's pid
+        while not stop.is_set() and not killed:
+            for part in out.glob(".long.mcap.*.part"):
+                pid = int(part.name.rsplit(".", 2)[-2])
+                os.kill(pid, signal.SIGKILL)
+                killed.append(pid)
+                break
+            time.sleep(0.01)
+
+    killer = threading.Thread(target=kill_the_long_run, daemon=True)
+    killer.start()
+    try:
+        result = run_sweep(scenario, out, workers=2, progress=None)
+    finally:
+        stop.set()
+        killer.join(timeout=5)
+    assert killed, "the long run finished before its worker could be killed"
+    rows = {row["name"]: row for row in read_manifest(out)}
+    assert result.ok and all(row["status"] == DONE for row in rows.values()), rows
+    assert "attempt 2" in rows["long"]["message"]
+    assert not list(out.glob(".*.part"))
