@@ -35,7 +35,12 @@ What is logged, on the duration timeline ``sim_time`` (simulated seconds):
 from __future__ import annotations
 
 import math
+import os
 import queue
+import shutil
+import socket
+import subprocess
+import sys
 import threading
 import time
 from collections.abc import Sequence
@@ -55,7 +60,8 @@ if TYPE_CHECKING:
     import rerun.blueprint as rrb
 
 MODES = ("spawn", "save", "connect")
-DEFAULT_URL = "rerun+http://127.0.0.1:9876/proxy"
+VIEWER_PORT = 9876
+DEFAULT_URL = f"rerun+http://127.0.0.1:{VIEWER_PORT}/proxy"
 TIMELINE = "sim_time"
 APPLICATION_ID = "gear_rig_sim"
 
@@ -89,6 +95,26 @@ class RerunMode:
 
 
 _FORMS = "spawn, save:FILE.rrd, connect or connect:URL (e.g. connect:rerun+http://127.0.0.1:9876/proxy)"
+
+
+def spawn_viewer(port: int = VIEWER_PORT) -> None:
+    """Start a Rerun viewer that listens on 127.0.0.1 only, unless one already listens there.
+
+    ``rr.spawn`` would start it listening on every interface; the viewer's own ``--bind``
+    keeps the stream on this machine.
+    """
+    with socket.socket() as probe:
+        probe.settimeout(0.2)
+        if probe.connect_ex(("127.0.0.1", port)) == 0:
+            return
+    search = os.pathsep.join([str(Path(sys.executable).parent), os.environ.get("PATH", "")])
+    exe = shutil.which("rerun", path=search)
+    if exe is None:
+        raise RerunModeError("--rerun spawn: no 'rerun' viewer executable found (it comes with rerun-sdk)")
+    subprocess.Popen(
+        [exe, "--bind", "127.0.0.1", "--port", str(port)],
+        stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+    )
 
 
 def parse_rerun_mode(text: str) -> RerunMode:
@@ -448,7 +474,8 @@ class RerunSink:
             Path(self.mode.target).parent.mkdir(parents=True, exist_ok=True)
             self._rec.save(self.mode.target, default_blueprint=layout)
         elif kind == "spawn":
-            self._rec.spawn(default_blueprint=layout)
+            spawn_viewer()
+            self._rec.connect_grpc(DEFAULT_URL, default_blueprint=layout)
         elif kind == "connect":
             self._rec.connect_grpc(self.mode.target or DEFAULT_URL, default_blueprint=layout)
         else:

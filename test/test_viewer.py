@@ -276,3 +276,25 @@ def test_simulate_command_saves_a_recording(tmp_path: Path, capsys: pytest.Captu
     assert len(data[viewer.PINION][viewer.TIMELINE]) == 3  # frames at 0, 1/60 and 2/60 s
     assert cli.main(["simulate", "--duration", "0.05", "--out", str(tmp_path / "b.npz"), "--rerun", "save:run.csv"]) == 2
     assert "must end in .rrd" in capsys.readouterr().err
+
+
+def test_spawn_reuses_a_viewer_already_listening_on_loopback(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``spawn`` starts no second viewer when 127.0.0.1:port answers, and binds any it starts
+    to 127.0.0.1."""
+    import socket
+    import subprocess
+
+    from gear_rig_sim import viewer
+
+    started: list[list[str]] = []
+    monkeypatch.setattr(subprocess, "Popen", lambda args, **kw: started.append(list(args)))
+    with socket.socket() as server:
+        server.bind(("127.0.0.1", 0))
+        server.listen()
+        viewer.spawn_viewer(server.getsockname()[1])
+        assert started == []
+    with socket.socket() as free:
+        free.bind(("127.0.0.1", 0))
+        port = free.getsockname()[1]
+    viewer.spawn_viewer(port)
+    assert started and started[0][1:] == ["--bind", "127.0.0.1", "--port", str(port)]
