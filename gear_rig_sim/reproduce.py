@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -210,6 +210,19 @@ def _ms(block: SampleBlock, mask: np.ndarray | None = None) -> np.ndarray:
     return 1e3 * (block.t if mask is None else block.t[mask])
 
 
+def _stacked(panels: Sequence[tuple[str, np.ndarray, np.ndarray]], ylabel: str, title: str,
+             height: float, sharey: bool = False) -> Any:
+    """One trace per panel, stacked on a shared time axis: (panel title, time in ms, values)."""
+    fig, axes = _pyplot().subplots(len(panels), 1, figsize=(7, height), sharex=True, sharey=sharey)
+    for ax, (name, t_ms, values) in zip(axes, panels):
+        ax.plot(t_ms, values, lw=0.5)
+        ax.set_title(name, fontsize=9)
+        ax.set_ylabel(ylabel)
+    axes[-1].set_xlabel("time (ms)")
+    fig.suptitle(title, fontsize=10)
+    return fig
+
+
 def _kb(stiffness: float) -> Overrides:
     return (("pinion.bearing_stiffness", stiffness), ("gear.bearing_stiffness", stiffness))
 
@@ -238,17 +251,12 @@ def figure_5(runs: RunCache, out: Path | None) -> Numbers:
         numbers[f"fig5.{name}.speed_rpm"] = float(block.column("dtheta1")[mask].mean() * 60.0 / (2.0 * math.pi))
         numbers[f"fig5.{name}.accel_t_rms"] = rms_fluctuation(block.column("accel_t")[mask])
     if out is not None:
-        plt = _pyplot()
-        fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
         titles = ("(a) torsional model (Umezawa et al., eqs. 37-38)", "(b) new model, $k_b = 10^7$ N/m",
                   "(c) new model, $k_b = 10^6$ N/m")
-        for ax, (name, block), title in zip(axes, blocks.items(), titles):
-            mask = block.t >= block.t[-1] - 0.01
-            ax.plot(_ms(block, mask), block.column("accel_t")[mask], lw=0.6)
-            ax.set_title(title, fontsize=9)
-            ax.set_ylabel("tangential acc. (m/s$^2$)")
-        axes[-1].set_xlabel("time (ms)")
-        fig.suptitle(f"Fig. 5: acceleration 7 cm from the pinion centre, {UMEZAWA_RPM:.0f} rev/min", fontsize=10)
+        last = [(title, block, block.t >= block.t[-1] - 0.01) for title, block in zip(titles, blocks.values())]
+        fig = _stacked([(title, _ms(block, m), block.column("accel_t")[m]) for title, block, m in last],
+                       "tangential acc. (m/s$^2$)",
+                       f"Fig. 5: acceleration 7 cm from the pinion centre, {UMEZAWA_RPM:.0f} rev/min", 7)
         _save(fig, out, "fig05_acceleration.png")
     return numbers
 
@@ -269,13 +277,9 @@ def figures_6_7(runs: RunCache, out: Path | None) -> Numbers:
         numbers[f"fig6.{model}.delta_pp_um"] = 1e6 * peak_to_peak(block.column("mesh_deformation")[mask])
     if out is not None:
         plt = _pyplot()
-        fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
-        for ax, (model, block), tag in zip(axes, blocks.items(), "ab"):
-            ax.plot(_ms(block), 1e6 * block.column("mesh_deformation"), lw=0.5)
-            ax.set_title(f"({tag}) {model} model", fontsize=9)
-            ax.set_ylabel(r"mesh deformation $\delta$ ($\mu$m)")
-        axes[-1].set_xlabel("time (ms)")
-        fig.suptitle("Fig. 6: gear mesh deformation", fontsize=10)
+        fig = _stacked([(f"({tag}) {model} model", _ms(block), 1e6 * block.column("mesh_deformation"))
+                        for (model, block), tag in zip(blocks.items(), "ab")],
+                       r"mesh deformation $\delta$ ($\mu$m)", "Fig. 6: gear mesh deformation", 5)
         _save(fig, out, "fig06_mesh_deformation.png")
 
         fig, axes = plt.subplots(2, 1, figsize=(7, 5))
@@ -313,13 +317,9 @@ def figures_8_9(runs: RunCache, out: Path | None) -> Numbers:
             numbers[f"fig9.{m}.ar{w}_rms"] = rms_fluctuation(acc[(m, w)][runs.steady(new)])
     if out is not None:
         plt = _pyplot()
-        fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
-        for ax, w, tag in zip(axes, (1, 2), "ab"):
-            ax.plot(_ms(new), 1e6 * dr[w], lw=0.5)
-            ax.set_title(f"({tag}) {'pinion' if w == 1 else 'gear'}", fontsize=9)
-            ax.set_ylabel(rf"$\Delta r_{w}$ ($\mu$m)")
-        axes[-1].set_xlabel("time (ms)")
-        fig.suptitle("Fig. 8: radial displacement difference, new minus previous model", fontsize=10)
+        fig = _stacked([(r"(a) pinion, $\Delta r_1$", _ms(new), 1e6 * dr[1]),
+                        (r"(b) gear, $\Delta r_2$", _ms(new), 1e6 * dr[2])],
+                       r"$\Delta r$ ($\mu$m)", "Fig. 8: radial displacement difference, new minus previous model", 5)
         _save(fig, out, "fig08_radial_difference.png")
 
         fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True, sharey=True)
@@ -407,13 +407,10 @@ def figures_11_13(runs: RunCache, out: Path | None) -> Numbers:
                              "Fig. 11: pinion radial displacement for the bearing stiffnesses")
         _save(fig, out, "fig11_bearing_radial.png")
 
-        fig, axes = plt.subplots(3, 1, figsize=(7, 6.5), sharex=True, sharey=True)
-        for ax, (kb, block), tag in zip(axes, blocks.items(), "abc"):
-            ax.plot(_ms(block), 1e6 * block.column("mesh_deformation"), lw=0.5)
-            ax.set_title(f"({tag}) {labels[kb]}", fontsize=9)
-            ax.set_ylabel(r"$\delta$ ($\mu$m)")
-        axes[-1].set_xlabel("time (ms)")
-        fig.suptitle("Fig. 12: gear mesh deformation for the bearing stiffnesses", fontsize=10)
+        fig = _stacked([(f"({tag}) {labels[kb]}", _ms(block), 1e6 * block.column("mesh_deformation"))
+                        for (kb, block), tag in zip(blocks.items(), "abc")],
+                       r"$\delta$ ($\mu$m)", "Fig. 12: gear mesh deformation for the bearing stiffnesses", 6.5,
+                       sharey=True)
         _save(fig, out, "fig12_bearing_mesh_deformation.png")
 
         fig, axes = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
