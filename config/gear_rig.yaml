@@ -62,6 +62,11 @@ gear_rig:
       youngs_modulus: 2.1e+11      # Pa (paper section 4, case 2)
       poisson_ratio: 0.3
       rim_ratio: 2.0               # root radius / bore radius (Sainsot's h_f)
+    profile:                       # drive-torque profile (gear_rig_sim.profiles)
+      type: none                   # none | step | ramp
+      start: 0.0                   # s, when the step or ramp begins
+      duration: 0.1                # s, length of the ramp
+      torque: 45.0                 # N m, drive torque after the step or ramp
     rig:
       real_time_factor: 1.0
       tick_rate: 100.0             # Hz

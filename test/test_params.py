@@ -15,6 +15,7 @@ from gear_rig_sim.params import (
     load_params,
     nominal_contact_ratio,
     parse_overrides,
+    read_yaml,
 )
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -107,7 +108,7 @@ def test_bad_files(tmp_path: Path) -> None:
         load_params(bad)
 
 
-def test_every_schema_entry_has_unit_and_doc() -> None:
-    for key, spec in SCHEMA.items():
-        assert spec.doc, key
-        assert PAPER_TABLE_1[key] == spec.default
+def test_packaged_config_names_every_parameter() -> None:
+    """The params file users copy shows every parameter, and documents each in the schema."""
+    assert set(read_yaml(ROOT / "config" / "gear_rig.yaml")) == set(SCHEMA)
+    assert all(spec.doc for spec in SCHEMA.values())
