@@ -11,10 +11,14 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from gear_rig_sim import __version__
 from gear_rig_sim.errors import ConfigError, GearRigError, SimulationError
-from gear_rig_sim.params import MODELS
+from gear_rig_sim.params import MODELS, Parameters
+
+if TYPE_CHECKING:
+    from gear_rig_sim.viewer import RerunSink
 
 PROG = "gear-rig-sim"
 OUTPUT_SUFFIXES = (".csv", ".npz", ".mcap")
@@ -84,7 +88,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     dt = rp.DEFAULT_DT if args.dt is None else args.dt
     if not (math.isfinite(dt) and dt > 0):
         raise ConfigError("--dt", f"must be a positive number of seconds (got {args.dt})")
-    figures = rp.FIGURES
+    figures: tuple[int, ...] = rp.FIGURES
     if args.figures:
         try:
             figures = tuple(int(f) for f in args.figures.split(","))
@@ -124,7 +128,7 @@ def _add_rerun_option(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--rerun", metavar="MODE", help="stream to Rerun: spawn | save:FILE.rrd | connect[:URL] (default: off)")
 
 
-def _viewer(params, mode: str | None):  # type: ignore[no-untyped-def]
+def _viewer(params: Parameters, mode: str | None) -> RerunSink | None:
     if not mode:
         return None
     from gear_rig_sim.viewer import RerunSink
@@ -132,7 +136,7 @@ def _viewer(params, mode: str | None):  # type: ignore[no-untyped-def]
     return RerunSink(params, mode)
 
 
-def _resolve_params(args: argparse.Namespace):  # type: ignore[no-untyped-def]
+def _resolve_params(args: argparse.Namespace) -> Parameters:
     """Defaults, the --config file, --set overrides and the command's own options."""
     from gear_rig_sim.params import load_params, parse_overrides
 
