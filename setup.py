@@ -34,7 +34,18 @@ setup(
         "dds": ["cyclonedds>=0.10.5"],
         "viewer": ["rerun-sdk>=0.41"],
         "plots": ["matplotlib>=3.7"],
-        "test": ["pytest>=8", "mypy>=1.10", "rclpy-intellisense>=1.2"],
+        "test": ["pytest>=8", "mypy>=1.10"],
+        # ROS 2 Jazzy from its Python wheels (CPython 3.10-3.13, manylinux x86_64): rclpy on
+        # Fast DDS and the message packages the rig uses. colcon users get them from rosdep.
+        "ros": [
+            "ros-jazzy-rclpy",
+            "ros-jazzy-common-interfaces",
+            "ros-jazzy-rosgraph-msgs",
+            "ros-jazzy-diagnostic-msgs",
+            "ros-jazzy-rcl-interfaces",
+            "ros-jazzy-rmw-fastrtps-cpp",
+            "ros-jazzy-rmw-implementation",
+        ],
         "dask": ["dask[distributed]>=2024.1", "fsspec>=2024.1"],
     },
     zip_safe=True,

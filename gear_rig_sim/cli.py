@@ -8,6 +8,7 @@ problem; a failed simulation exits with status 1.
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -18,6 +19,7 @@ from gear_rig_sim.errors import ConfigError, GearRigError, SimulationError
 from gear_rig_sim.params import MODELS, Parameters
 
 if TYPE_CHECKING:
+    from gear_rig_sim.interrupts import StopRequest
     from gear_rig_sim.viewer import RerunSink
 
 PROG = "gear-rig-sim"
@@ -122,6 +124,50 @@ def add_run_options(parser: argparse.ArgumentParser, default_backend: str) -> No
     parser.add_argument("--record", metavar="FILE.mcap", help="record every topic to a rosbag2-compatible MCAP file")
     _add_rerun_option(parser)
     parser.set_defaults(handler=_run, ros_args=[])
+    parser.epilog = (
+        "ROS arguments follow --ros-args (up to a lone --), on either backend: --params-file FILE, "
+        "-p NAME:=VALUE, -r FROM:=TO, -r __ns:=/NS, -r __node:=NAME."
+    )
+
+
+def split_ros_args(argv: Sequence[str]) -> tuple[list[str], list[str]]:
+    """The command line split into the program's own words and its ``--ros-args`` sections
+    (each from ``--ros-args`` up to a lone ``--``, as rcl reads them)."""
+    own: list[str] = []
+    ros: list[str] = []
+    inside = False
+    for word in argv:
+        if word == "--ros-args":
+            inside = True
+            ros.append(word)
+        elif inside and word == "--":
+            inside = False
+            ros.append(word)
+        elif inside:
+            ros.append(word)
+        else:
+            own.append(word)
+    return own, ros
+
+
+class RosLogFormatter(logging.Formatter):
+    """rclpy's console format, ``[INFO] [1700000000.123456] [gear_rig]: text``, for the dds side."""
+
+    LEVELS = {"WARNING": "WARN", "CRITICAL": "FATAL"}
+
+    def format(self, record: logging.LogRecord) -> str:
+        level = self.LEVELS.get(record.levelname, record.levelname)
+        return f"[{level}] [{record.created:.6f}] [{record.name}]: {record.getMessage()}"
+
+
+def configure_logging() -> None:
+    """INFO and above to stderr in rclpy's format, unless the program set up logging itself."""
+    root = logging.getLogger()
+    if not root.handlers:
+        handler = logging.StreamHandler()
+        handler.setFormatter(RosLogFormatter())
+        root.addHandler(handler)
+        root.setLevel(logging.INFO)
 
 
 def _add_rerun_option(parser: argparse.ArgumentParser) -> None:
@@ -199,6 +245,14 @@ def _simulate(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from gear_rig_sim.interrupts import StopRequest, stop_on_signals
+
+    stop = StopRequest()  # SIGINT/SIGTERM from here on stop the rig gracefully, even before it exists
+    with stop_on_signals(stop.set):
+        return _run_rig(args, stop)
+
+
+def _run_rig(args: argparse.Namespace, stop: StopRequest) -> int:
     params = _resolve_params(args)
     if args.duration is not None and not (args.duration > 0 and args.duration < float("inf")):
         raise ConfigError("--duration", f"must be a positive number of seconds (got {args.duration})")
@@ -206,9 +260,10 @@ def _run(args: argparse.Namespace) -> int:
         _check_output(Path(args.record), overwrite=False)
     from gear_rig_sim.node import make_sinks, run_rig
 
+    configure_logging()
     config = str(args.config) if args.config else None
     factory = make_sinks(args.record, args.rerun, config) if (args.record or args.rerun) else None
-    run_rig(params, backend=args.backend, duration=args.duration, ros_args=args.ros_args, sink_factory=factory)
+    run_rig(params, backend=args.backend, duration=args.duration, ros_args=args.ros_args, sink_factory=factory, stop=stop)
     return 0
 
 
@@ -223,7 +278,13 @@ def _sweep(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``gear-rig-sim`` console script."""
-    return dispatch(build_parser().parse_args(argv))
+    own, ros_args = split_ros_args(sys.argv[1:] if argv is None else argv)
+    parser = build_parser()
+    args = parser.parse_args(own)
+    if ros_args and args.command != "run":
+        parser.error(f"--ros-args belong to 'run' only, not to '{args.command}'")
+    args.ros_args = ros_args
+    return dispatch(args)
 
 
 def dispatch(args: argparse.Namespace) -> int:

@@ -19,37 +19,44 @@ says so (lag, overruns, WARN level).
 ``~/torque_cmd`` (std_msgs/Float64, N m) sets the pinion drive torque: an accepted command
 runs an extra tick at once (inputs are read at the start of a tick), so the block published
 right away, the samples not computed before its arrival, already feels it; non-finite values and values beyond ``load.max_torque`` are refused with a warning and counted
-as dropped. The kernel releases the GIL; on the ``dds`` side commands are received by Cyclone's
-own threads while the kernel runs, on the ``rclpy`` side by the executor's second thread.
+as dropped. The kernel releases the GIL; on the ``rclpy`` side commands and parameter
+services are served by the executor's thread while the timers run on the main thread, on the
+``dds`` side both run on the main thread. Refused commands are logged at most once a second,
+with their count.
+
+The rig talks like a ROS node: a start line (node, backend, rates, sinks), every applied
+parameter change, a status line every :data:`STATUS_PERIOD` s of wall time (simulation time,
+real-time factor, lag, pressure angle, contact ratio, pinion speed) and a stop line, through
+rclpy's logger on the ``rclpy`` side and Python's ``logging`` in the same words on the ``dds``
+side.
 
 Torque profiles (gear_rig_sim.profiles): ``profile.*`` in the parameters run from the start;
 setting ``profile.*`` ROS parameters while the rig runs starts that step or ramp from the
 present torque, ``profile.start`` s later; a torque command ends a running profile.
 
-SIGINT and SIGTERM stop the rig gracefully: the last (partial) block is published, the sinks
-are closed, the transport is shut down and the process exits with status 0.
+SIGINT and SIGTERM stop the rig gracefully from the first instant of :func:`run_rig` (before
+the middleware and the kernel are up): the last (partial) block is published, the sinks are
+closed, the transport is shut down and the process exits with status 0.
 """
 
 from __future__ import annotations
 
 import argparse
 import inspect
-import logging
 import math
-import signal
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from types import FrameType
 from typing import Any, Protocol
 
 from gear_rig_sim import messages as msgs
 from gear_rig_sim.errors import ConfigError, GearRigError
+from gear_rig_sim.interrupts import StopRequest, stop_on_signals
 from gear_rig_sim.messages import TOPICS
 from gear_rig_sim.params import Parameters, Profile
+from gear_rig_sim.signals import INDEX
 from gear_rig_sim.simulator import SampleBlock, Simulator, samples_in
 from gear_rig_sim.transport.base import Publisher, Transport, make_transport, resolve_backend
 
@@ -58,6 +65,12 @@ MAX_CATCHUP_TICKS = 10
 
 #: Wall-clock period of ``/diagnostics``, s.
 DIAGNOSTICS_PERIOD = 1.0
+
+#: Wall-clock period of the status line in the log, s.
+STATUS_PERIOD = 5.0
+
+#: Shortest wall-clock interval between two warnings about refused commands, s.
+REFUSAL_LOG_PERIOD = 1.0
 
 #: Parameters that may change while the rig runs (through ROS parameters). Setting any
 #: ``profile.*`` starts that torque profile (gear_rig_sim.profiles) from the present torque,
@@ -107,6 +120,35 @@ class RigStats:
     window: dict[str, float] = field(default_factory=dict)
 
 
+class RefusalLog:
+    """Warnings about refused commands, at most one per ``period`` s, each with its count."""
+
+    def __init__(self, log: Any, period: float) -> None:
+        self._log = log
+        self._period = period
+        self._lock = threading.Lock()
+        self._last = -math.inf
+        self._pending = 0
+        self._reason = ""
+
+    def refused(self, now: float, reason: str) -> None:
+        """One refused command, ``reason`` naming it; logged now or folded into the next line."""
+        with self._lock:
+            self._pending += 1
+            self._reason = reason
+        self.flush(now)
+
+    def flush(self, now: float) -> None:
+        """Log the refusals held back, if a period has passed since the last line."""
+        with self._lock:
+            if not self._pending or now - self._last < self._period:
+                return
+            count, reason = self._pending, self._reason
+            self._pending, self._last = 0, now
+        what = "command refused" if count == 1 else f"{count} commands refused (the last shown)"
+        self._log.warning(f"{what}: {reason}; the rig runs on")
+
+
 class Rig:
     """The live rig on one transport.
 
@@ -152,6 +194,9 @@ class Rig:
         self._anchor_index = self.sim.sample_index
         self._window_start = (0.0, 0, 0.0, 0, 0.0, 0)
         self._lag_max = 0.0
+        self._refusals = RefusalLog(self._log, REFUSAL_LOG_PERIOD)
+        self._last_status = -math.inf
+        self._newest: Any = None  # the newest published sample (a column of the block)
         self._publishers: dict[str, Publisher] = {}
         for key, spec in TOPICS.items():
             if spec.incoming or (key == "clock" and not params.rig.publish_clock):
@@ -167,9 +212,9 @@ class Rig:
         if not math.isfinite(value) or abs(value) > limit:
             with self._lock:
                 self.stats.commands_dropped += 1
-            self._log.warning(
-                f"torque command {value!r} N m refused: it must be finite and within "
-                f"+/-{limit:g} N m (load.max_torque); the rig runs on"
+            self._refusals.refused(
+                self.transport.now(),
+                f"torque command {value!r} N m: it must be finite and within +/-{limit:g} N m (load.max_torque)",
             )
             return
         with self._lock:
@@ -194,6 +239,8 @@ class Rig:
                 except ConfigError as exc:
                     return str(exc)
                 self._pending_profile = self.params.profile
+        applied = ", ".join(f"{key} = {value!r}" for key, value in sorted(changes.items()))
+        self._log.info(f"parameters set: {applied}")
         return None
 
     def request_stop(self) -> None:
@@ -211,16 +258,27 @@ class Rig:
         self._running = True
         self.transport.create_timer(self._tick_period, self.tick)
         self.transport.create_timer(DIAGNOSTICS_PERIOD, self.publish_diagnostics)
-        self._log.info(
-            f"rig running on {self.transport.name}: {self.params.output.sample_rate:g} Hz output, "
-            f"{1.0 / self._tick_period:g} Hz ticks, real-time factor {self._rtf:g}"
-        )
+        self._log.info(self._start_line())
         try:
             if not self._stopping.is_set():
                 self.transport.spin()
         finally:
             self.finish()
         return self.stats
+
+    def _start_line(self) -> str:
+        p = self.params
+        node = getattr(self.transport, "node_path", f"/{msgs.NODE_NAME}")
+        sinks = [
+            f"recording to {sink.path}" if hasattr(sink, "path") else f"viewer {getattr(sink, 'mode', type(sink).__name__)}"
+            for sink in self._sinks
+        ]
+        return (
+            f"rig {node} running on {self.transport.name}: {p.model} model, dt {p.integrator.dt:g} s, "
+            f"{p.output.sample_rate:g} Hz output, {1.0 / self._tick_period:g} Hz ticks, "
+            f"{p.rig.publish_rate:g} Hz per-quantity topics, real-time factor {self._rtf:g}, "
+            f"drive torque {self.sim.torque:g} N m" + "".join(f"; {s}" for s in sinks)
+        )
 
     def _anchor(self, wall: float) -> None:
         self._anchor_wall = wall
@@ -250,7 +308,7 @@ class Rig:
         except ConfigError as exc:
             with self._lock:
                 self.stats.commands_dropped += 1
-            self._log.warning(f"torque command refused: {exc}")
+            self._refusals.refused(self.transport.now(), f"torque {torque[0]!r} N m: {exc}")
             return None
         return torque[1]
 
@@ -299,6 +357,7 @@ class Rig:
 
     def _publish_block(self, block: SampleBlock, first: int, torque: float) -> None:
         self._publish("signals", msgs.signals_msg(block.data))
+        self._newest = block.data[:, -1]
         n = len(block)
         gear_radius = self.params.gear.base_radius
         while self._next_quantity < first + n:
@@ -357,8 +416,18 @@ class Rig:
         return values
 
     def publish_diagnostics(self) -> None:
-        """Publish ``/diagnostics`` (the diagnostics timer's callback)."""
+        """Publish ``/diagnostics`` and, every :data:`STATUS_PERIOD` s, log the status line (the
+        diagnostics timer's callback; serialized with the ticks)."""
+        with self._tick_lock:
+            self._publish_diagnostics()
+
+    def _publish_diagnostics(self) -> None:
         values = self.diagnostic_values()
+        now = self.transport.now()
+        self._refusals.flush(now)
+        if now - self._last_status >= STATUS_PERIOD - 0.5 * DIAGNOSTICS_PERIOD and self._running:
+            self._last_status = now
+            self._log.info(self._status_line(values))
         behind = values["lag"] > 2.0 * self._tick_period or values["overruns_window"] > 0
         level = msgs.WARN if behind else msgs.OK
         message = (
@@ -369,6 +438,21 @@ class Rig:
         t = self.sim.time - self._period
         self._publish("diagnostics", msgs.diagnostics_msg(max(t, 0.0), level, message, values))
 
+    def _status_line(self, values: dict[str, Any]) -> str:
+        line = (
+            f"t = {values['sim_time']:.3f} s, real-time factor {values['real_time_factor']:.3f}, "
+            f"lag {values['lag'] * 1e3:.1f} ms"
+        )
+        if self._newest is not None:
+            col = self._newest
+            alpha = float(col[INDEX["pressure_angle"]])
+            line += (
+                f", pressure angle {alpha:.5f} rad ({math.degrees(alpha):.3f} deg), "
+                f"contact ratio {float(col[INDEX['contact_ratio']]):.4f}, "
+                f"pinion speed {float(col[INDEX['dtheta1']]):.2f} rad/s"
+            )
+        return line + f", drive torque {values['drive_torque']:g} N m"
+
     # --- stopping -----------------------------------------------------------------------------
     def finish(self) -> None:
         """Publish the last block and the last diagnostics, close the sinks and the transport."""
@@ -378,6 +462,7 @@ class Rig:
         try:
             self.tick(final=True)
             self.publish_diagnostics()
+            self._refusals.flush(math.inf)
         except GearRigError as exc:
             self._log.warning(f"last block not published: {exc}")
         finally:
@@ -390,26 +475,9 @@ class Rig:
             self.transport.shutdown()
         self._log.info(
             f"rig stopped at t = {self.sim.time:.6f} s after {self.stats.samples} samples, "
-            f"{self.stats.overruns} overruns, {self.stats.commands_dropped} dropped commands"
+            f"{self.stats.overruns} overruns, {self.stats.commands_accepted} commands accepted, "
+            f"{self.stats.commands_dropped} refused"
         )
-
-
-@contextmanager
-def stop_on_signals(rig: Rig) -> Iterator[None]:
-    """SIGINT and SIGTERM stop ``rig`` gracefully (main thread only; restored afterwards)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def handler(signum: int, frame: FrameType | None) -> None:
-        rig.request_stop()
-
-    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield
-    finally:
-        for sig, old in previous.items():
-            signal.signal(sig, old)
 
 
 def run_rig(
@@ -420,28 +488,52 @@ def run_rig(
     ros_args: Sequence[str] | None = None,
     transport_options: dict[str, Any] | None = None,
     sink_factory: SinkFactory | None = None,
+    stop: StopRequest | None = None,
 ) -> RigStats:
     """Run the live rig until SIGINT/SIGTERM or ``duration`` simulated seconds.
+
+    The signal handlers are in place before anything else happens (or earlier: the caller's
+    ``stop``, whose handlers the caller installed): a signal while the middleware or the
+    kernel is still starting stops the rig as soon as it exists, with its sinks closed and
+    nothing lost.
 
     Args:
         params: the parameters (config file and ``--set`` already applied).
         backend: ``auto`` (rclpy when it imports, else dds), ``rclpy`` or ``dds``.
         duration: stop after this many simulated seconds (``None``: run until a signal).
         sinks: recorder/viewer sinks (opened), closed when the rig stops.
-        sink_factory: makes more sinks from the final parameters (on the rclpy side ROS
-            parameter overrides may change them), e.g. :func:`make_sinks`.
-        ros_args: ``--ros-args ...`` for rclpy (ignored on the dds side).
+        sink_factory: makes more sinks from the final parameters (ROS parameter overrides
+            may change them), e.g. :func:`make_sinks`.
+        ros_args: ``--ros-args ...`` (params file, ``-p``, remapping, ``__ns``, ``__node``).
         transport_options: extra keyword arguments of the transport class.
+        stop: a stop request whose signal handlers are already installed (default: install
+            them here).
 
     Raises:
-        ConfigError: bad parameters (including ROS parameter overrides).
+        ConfigError: bad parameters (including ROS parameter overrides and ``--ros-args``).
         TransportError: the middleware cannot be used.
     """
+    if stop is None:
+        stop = StopRequest()
+        with stop_on_signals(stop.set):
+            return _run_rig(params, backend, duration, sinks, ros_args, transport_options, sink_factory, stop)
+    return _run_rig(params, backend, duration, sinks, ros_args, transport_options, sink_factory, stop)
+
+
+def _run_rig(
+    params: Parameters,
+    backend: str,
+    duration: float | None,
+    sinks: Sequence[Sink],
+    ros_args: Sequence[str] | None,
+    transport_options: dict[str, Any] | None,
+    sink_factory: SinkFactory | None,
+    stop: StopRequest,
+) -> RigStats:
     name = resolve_backend(backend)
     options = dict(transport_options or {})
-    if name == "rclpy":
-        options.setdefault("args", ["gear_rig_node", *(ros_args or ())])
-        options.setdefault("defaults", params)
+    options.setdefault("args", ["gear_rig_node", *(ros_args or ())])
+    options.setdefault("defaults", params)
     transport = make_transport(name, options=options)
     every = list(sinks)
     try:
@@ -454,8 +546,8 @@ def run_rig(
             sink.close()
         transport.shutdown()
         raise
-    with stop_on_signals(rig):
-        return rig.run(duration)
+    stop.attach(rig)
+    return rig.run(duration)
 
 
 def make_sinks(record: str | None = None, rerun: str | None = None, config: str | None = None) -> SinkFactory:
@@ -483,14 +575,6 @@ def make_sinks(record: str | None = None, rerun: str | None = None, config: str 
     return build
 
 
-def _split_ros_args(argv: Sequence[str]) -> tuple[list[str], list[str]]:
-    args = list(argv)
-    if "--ros-args" in args:
-        i = args.index("--ros-args")
-        return args[:i], args[i:]
-    return args, []
-
-
 def build_parser(prog: str = "gear_rig_node", default_backend: str = "rclpy") -> argparse.ArgumentParser:
     """Options of the node's command line (``gear_rig_node``, ``python -m gear_rig_sim.node``):
     those of ``gear-rig-sim run``, rclpy by default."""
@@ -499,7 +583,8 @@ def build_parser(prog: str = "gear_rig_node", default_backend: str = "rclpy") ->
     parser = argparse.ArgumentParser(
         prog=prog,
         description="The real-time gear rig: the Newmark gear model paced to the wall clock, on ROS 2 topics.",
-        epilog="Arguments from --ros-args on go to rclpy (params file, remapping).",
+        epilog="Arguments from --ros-args on (up to a lone --) are ROS arguments: --params-file, "
+        "-p NAME:=VALUE, -r FROM:=TO, -r __ns:=/NS, -r __node:=NAME.",
     )
     add_run_options(parser, default_backend)
     return parser
@@ -507,13 +592,11 @@ def build_parser(prog: str = "gear_rig_node", default_backend: str = "rclpy") ->
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``gear_rig_node``: the rig on rclpy (``--backend dds`` for machines without ROS 2)."""
-    from gear_rig_sim.cli import dispatch
+    from gear_rig_sim.cli import dispatch, split_ros_args
 
-    own, ros_args = _split_ros_args(sys.argv[1:] if argv is None else argv)
+    own, ros_args = split_ros_args(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(own)
     args.ros_args = ros_args
-    if not logging.getLogger().handlers:
-        logging.basicConfig(level=logging.INFO, format="[%(levelname)s] [%(created).3f] [%(name)s]: %(message)s")
     return dispatch(args)
 
 
@@ -528,7 +611,8 @@ __all__ = [
     "main",
     "make_sinks",
     "run_rig",
-    "stop_on_signals",
+    "RefusalLog",
+    "STATUS_PERIOD",
 ]
 
 if __name__ == "__main__":

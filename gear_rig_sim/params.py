@@ -258,7 +258,7 @@ class Parameters:
     def with_overrides(self, overrides: Mapping[str, Any]) -> Parameters:
         """A new validated set with some dotted names changed."""
         flat = self.to_flat()
-        flat.update(_checked_names(overrides, "override"))
+        flat.update(check_names(overrides, "override"))
         return from_flat(flat)
 
 
@@ -280,7 +280,9 @@ def _suggest(key: str) -> str:
     return "valid names: " + ", ".join(SCHEMA)
 
 
-def _checked_names(values: Mapping[str, Any], what: str) -> dict[str, Any]:
+def check_names(values: Mapping[str, Any], what: str) -> dict[str, Any]:
+    """``values`` as a dict, if every key is a parameter of the schema; ``what`` says where
+    the names came from, for the error."""
     for key in values:
         if key not in SCHEMA:
             raise ConfigError(key, f"unknown parameter ({what}); {_suggest(key)}")
@@ -400,7 +402,7 @@ def _check_physics(p: Parameters) -> None:
 def from_flat(values: Mapping[str, Any]) -> Parameters:
     """Validate a flat mapping of dotted names (missing names take the defaults)."""
     flat = dict(PAPER_TABLE_1)
-    flat.update(_checked_names(values, "parameter"))
+    flat.update(check_names(values, "parameter"))
     checked = {key: _coerce(key, flat[key]) for key in SCHEMA}
     sections: dict[str, dict[str, Any]] = {}
     for key, value in checked.items():
@@ -485,12 +487,12 @@ def load_params(
         overrides: ``KEY=VALUE`` strings or a mapping of dotted names to values.
     """
     flat: dict[str, Any] = read_yaml(path) if path is not None else {}
-    _checked_names(flat, f"in {path}")
+    check_names(flat, f"in {path}")
     if isinstance(overrides, Mapping):
         extra = dict(overrides)
     else:
         extra = parse_overrides(overrides)
-    flat.update(_checked_names(extra, "override"))
+    flat.update(check_names(extra, "override"))
     return from_flat(flat)
 
 
@@ -516,6 +518,7 @@ __all__ = [
     "Rig",
     "Sensor",
     "Tooth",
+    "check_names",
     "default_params",
     "flatten",
     "from_flat",

@@ -1,7 +1,13 @@
-"""Helpers of the rig tests and the benchmark: loopback-only DDS, rig processes, a recording client.
+"""Helpers of the rig tests and the benchmarks: rig processes and client nodes on both sides.
 
-Every process started here gets :func:`loopback_env`: Cyclone DDS on 127.0.0.1 only, no
-multicast, a domain id and a discovery tag unique to the calling process.
+Every process started here runs with :func:`localhost_env`: ``ROS_AUTOMATIC_DISCOVERY_RANGE=
+LOCALHOST`` and the ``ROS_DOMAIN_ID`` of this test process (``conftest.py`` sets both for the
+test process itself), and nothing else, as a user would set them. Clients:
+
+- :class:`RclpyClient`: a real rclpy node (Fast DDS) in its own context;
+- :class:`DdsClient`: a node on the project's Cyclone DDS side.
+
+Both record the rig's topics on a background thread, send commands and read the ROS graph.
 """
 
 from __future__ import annotations
@@ -12,8 +18,7 @@ import subprocess
 import sys
 import threading
 import time
-import uuid
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -21,39 +26,45 @@ from typing import Any
 import numpy as np
 
 from gear_rig_sim import messages as m
-from gear_rig_sim.messages import TOPICS, TopicSpec
-from gear_rig_sim.transport.dds import DdsTransport
-from gear_rig_sim.transport.loopback import loopback_config, loopback_env
+from gear_rig_sim.messages import TOPICS, TYPESTORE, TopicSpec
+from gear_rig_sim.transport.base import rclpy_available
+from gear_rig_sim.transport.discovery import localhost_env
 
 ROOT = Path(__file__).resolve().parents[1]
 
-
-def unique_domain() -> tuple[int, str]:
-    """A ROS domain id and discovery tag for this process (concurrent runs stay apart)."""
-    return 100 + os.getpid() % 100, f"gear_rig_test_{os.getpid()}_{uuid.uuid4().hex[:8]}"
+#: The client sides the tests pair with the rig.
+CLIENT_KINDS = ("rclpy", "dds")
 
 
-def rig_env(domain: int, tag: str) -> dict[str, str]:
-    """The environment of a rig process: loopback only, the package importable."""
-    env = loopback_env(domain, tag)
+def unique_domain() -> int:
+    """The ROS domain id of this test process (``ROS_DOMAIN_ID``, set by ``conftest.py``)."""
+    return int(os.environ.get("ROS_DOMAIN_ID") or 100 + os.getpid() % 100)
+
+
+def rig_env(domain: int) -> dict[str, str]:
+    """The environment of a rig process: localhost discovery, its domain, the package importable."""
+    env = localhost_env(domain)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT), env.get("PYTHONPATH", "")) if p)
     return env
 
 
-def start_rig(domain: int, tag: str, args: Sequence[str], log: Path) -> subprocess.Popen[bytes]:
-    """``python -m gear_rig_sim.node --backend dds ARGS`` in its own process group."""
+def start_rig(
+    domain: int, args: Sequence[str], log: Path, backend: str = "dds", command: Sequence[str] | None = None
+) -> subprocess.Popen[bytes]:
+    """``python -m gear_rig_sim.node --backend BACKEND ARGS`` in its own process group."""
     handle = log.open("wb")
+    argv = list(command) if command is not None else [sys.executable, "-m", "gear_rig_sim.node"]
     return subprocess.Popen(
-        [sys.executable, "-m", "gear_rig_sim.node", "--backend", "dds", *args],
-        cwd=ROOT, env=rig_env(domain, tag), stdout=handle, stderr=subprocess.STDOUT,
+        [*argv, "--backend", backend, *args],
+        cwd=ROOT, env=rig_env(domain), stdout=handle, stderr=subprocess.STDOUT,
         start_new_session=True,
     )
 
 
-def stop_rig(proc: subprocess.Popen[bytes], timeout: float = 15.0) -> int:
-    """SIGTERM, then SIGKILL if it does not exit in ``timeout`` s; the exit status."""
+def stop_rig(proc: subprocess.Popen[bytes], timeout: float = 15.0, signum: int = signal.SIGTERM) -> int:
+    """``signum`` (SIGTERM), then SIGKILL if it does not exit in ``timeout`` s; the exit status."""
     if proc.poll() is None:
-        proc.send_signal(signal.SIGTERM)
+        proc.send_signal(signum)
         try:
             proc.wait(timeout)
         except subprocess.TimeoutExpired:
@@ -62,10 +73,11 @@ def stop_rig(proc: subprocess.Popen[bytes], timeout: float = 15.0) -> int:
     return int(proc.returncode)
 
 
-def _remote(key: str) -> TopicSpec:
-    """The rig's topic as seen from another node (its name made absolute)."""
+def remote(key: str, node: str = m.NODE_NAME) -> TopicSpec:
+    """The rig's topic as seen from another node (its name made absolute); ``node`` is the
+    rig's node path without the leading slash (``lab/gear_rig`` under ``__ns:=/lab``)."""
     spec = TOPICS[key]
-    name = spec.name.replace("~", f"/{m.NODE_NAME}", 1) if spec.name.startswith("~") else spec.name
+    name = spec.name.replace("~", f"/{node}", 1) if spec.name.startswith("~") else spec.name
     return TopicSpec(name, spec.msgtype, spec.qos, spec.rate, spec.doc, spec.incoming)
 
 
@@ -79,51 +91,43 @@ class Received:
     diagnostics: list[tuple[float, dict[str, str]]] = field(default_factory=list)
 
 
-class Client:
-    """A separate ROS node on the dds side that records the rig's topics and sends commands.
+#: topic key -> Received attribute, for the topics a client records.
+RECORDED = ("signals", "clock", "joint_states", "diagnostics")
 
-    Its callbacks run on a background thread; ``lock`` guards :attr:`received`.
-    """
 
-    def __init__(self, domain: int, tag: str) -> None:
-        self.transport = DdsTransport("gear_rig_test_client", ros_domain_id=domain, config=loopback_config(tag))
+class _Recording:
+    """The message handlers and waiting shared by both clients."""
+
+    def __init__(self) -> None:
         self.received = Received()
         self.lock = threading.Lock()
-        t = self.transport
-        t.create_subscription(_remote("signals"), self._on_signals)
-        t.create_subscription(_remote("clock"), self._on_clock)
-        t.create_subscription(_remote("joint_states"), self._on_joint_states)
-        t.create_subscription(_remote("diagnostics"), self._on_diagnostics)
-        self._torque = t.create_publisher(_remote("torque_cmd"))
-        self._thread = threading.Thread(target=t.spin, name="client-spin", daemon=True)
-        self._thread.start()
 
-    def _on_signals(self, msg: Any) -> None:
+    def handle(self, key: str, msg: Any) -> None:
         now = time.time()
-        _, block = m.signals_block(msg)
+        if key == "signals":
+            value: Any = m.signals_block(msg)[1].copy()
+        elif key == "clock":
+            value = m.time_to_seconds(msg.clock)
+        elif key == "diagnostics":
+            value = m.diagnostic_values(msg)
+        else:
+            value = msg
         with self.lock:
-            self.received.signals.append((now, block.copy()))
+            getattr(self.received, key).append((now, value))
 
-    def _on_clock(self, msg: Any) -> None:
-        now = time.time()
-        with self.lock:
-            self.received.clock.append((now, m.time_to_seconds(msg.clock)))
+    def graph(self) -> dict[str, Any]:
+        raise NotImplementedError
 
-    def _on_joint_states(self, msg: Any) -> None:
-        with self.lock:
-            self.received.joint_states.append((time.time(), msg))
+    def graph_of(self, node: str, topic: str, timeout: float = 20.0) -> dict[str, Any]:
+        """The graph, once ``node`` is in it publishing ``topic`` (or after ``timeout`` s)."""
+        end = time.monotonic() + timeout
+        graph = self.graph()
+        while topic not in graph.get(node, {}) and time.monotonic() < end:
+            time.sleep(0.2)
+            graph = self.graph()
+        return graph
 
-    def _on_diagnostics(self, msg: Any) -> None:
-        with self.lock:
-            self.received.diagnostics.append((time.time(), m.diagnostic_values(msg)))
-
-    def send_torque(self, value: float) -> float:
-        """Publish ``~/torque_cmd``; the wall time (s, Unix) it was sent."""
-        sent = time.time()
-        self._torque.publish(m.float64_msg(value))
-        return sent
-
-    def wait_for(self, predicate: Any, timeout: float) -> bool:
+    def wait_for(self, predicate: Callable[[Received], bool], timeout: float) -> bool:
         """Poll ``predicate(received)`` under the lock until true or ``timeout`` s."""
         end = time.monotonic() + timeout
         while time.monotonic() < end:
@@ -133,8 +137,153 @@ class Client:
             time.sleep(0.02)
         return False
 
+
+class DdsClient(_Recording):
+    """A separate ROS node on the project's dds side (Cyclone DDS)."""
+
+    kind = "dds"
+
+    def __init__(self, domain: int, rig: str = m.NODE_NAME) -> None:
+        from gear_rig_sim.transport.dds import DdsTransport
+
+        super().__init__()
+        self.transport = DdsTransport("gear_rig_test_client", ros_domain_id=domain)
+        t = self.transport
+        for key in RECORDED:
+            t.create_subscription(remote(key, rig), lambda msg, key=key: self.handle(key, msg))
+        self._torque = t.create_publisher(remote("torque_cmd", rig))
+        self._thread = threading.Thread(target=t.spin, name="client-spin", daemon=True)
+        self._thread.start()
+
+    def send_torque(self, value: float) -> float:
+        """Publish ``~/torque_cmd``; the wall time (s, Unix) it was sent."""
+        sent = time.time()
+        self._torque.publish(m.float64_msg(value))
+        return sent
+
+    def graph(self) -> dict[str, Any]:
+        """Nodes (``/ns/name``) and their published topics ``{name: type}``, from DDS discovery
+        and ``ros_discovery_info`` (what ``ros2 node info`` reads)."""
+        from cyclonedds.builtin import BuiltinDataReader, BuiltinTopicDcpsPublication
+        from cyclonedds.core import Qos
+        from cyclonedds.qos import Policy
+        from cyclonedds.sub import DataReader
+        from cyclonedds.topic import Topic
+
+        from gear_rig_sim.transport import dds
+
+        participant = self.transport.participant
+        topic = Topic(participant, dds.DISCOVERY_TOPIC, dds.ParticipantEntitiesInfo)
+        qos = Qos(Policy.Reliability.Reliable(0), Policy.Durability.TransientLocal, Policy.History.KeepLast(1))
+        info = DataReader(participant, topic, qos=qos)
+        writers = BuiltinDataReader(participant, BuiltinTopicDcpsPublication)
+        time.sleep(0.5)
+        by_gid: dict[bytes, tuple[str, str]] = {}
+        for sample in writers.read(N=1000):
+            name = sample.topic_name
+            if name.startswith("rt/"):
+                type_name = sample.type_name.replace("::dds_::", "::").rstrip("_").replace("::", "/")
+                by_gid[sample.key.bytes] = (name[2:], type_name)
+        nodes: dict[str, dict[str, str]] = {}
+        for sample in info.read(N=100):
+            for node in sample.node_entities_info_seq:
+                path = f"{node.node_namespace.rstrip('/')}/{node.node_name}"
+                topics = nodes.setdefault(path, {})
+                for gid in node.writer_gid_seq:
+                    if bytes(gid.data) in by_gid:
+                        name, type_name = by_gid[bytes(gid.data)]
+                        topics[name] = type_name
+        return nodes
+
     def close(self) -> None:
         """Stop the spin thread and leave the domain."""
         self.transport.request_stop()
         self._thread.join(5.0)
         self.transport.shutdown()
+
+
+class RclpyClient(_Recording):
+    """A separate, real rclpy node (Fast DDS), in a context of its own."""
+
+    kind = "rclpy"
+
+    def __init__(self, domain: int, rig: str = m.NODE_NAME) -> None:
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
+        from rclpy.signals import SignalHandlerOptions
+
+        from gear_rig_sim.transport.rclpy_backend import message_class, ros_qos
+
+        super().__init__()
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
+        self.node = Node("gear_rig_test_client", context=self.context)
+        for key in RECORDED:
+            spec = remote(key, rig)
+
+            def receive(data: bytes, key: str = key, msgtype: str = spec.msgtype) -> None:
+                self.handle(key, TYPESTORE.deserialize_cdr(data, msgtype))
+
+            self.node.create_subscription(message_class(spec.msgtype), spec.name, receive, ros_qos(spec.qos), raw=True)
+        cmd = remote("torque_cmd", rig)
+        self._float64 = message_class(cmd.msgtype)
+        self._torque = self.node.create_publisher(self._float64, cmd.name, ros_qos(cmd.qos))
+        self._executor = SingleThreadedExecutor(context=self.context)
+        self._executor.add_node(self.node)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, name="client-spin", daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        while not self._stop.is_set() and self.context.ok():
+            self._executor.spin_once(timeout_sec=0.05)
+
+    def send_torque(self, value: float) -> float:
+        """Publish ``~/torque_cmd`` (an rclpy message); the wall time (s, Unix) it was sent."""
+        sent = time.time()
+        self._torque.publish(self._float64(data=float(value)))
+        return sent
+
+    def graph(self) -> dict[str, Any]:
+        """Nodes (``/ns/name``) and their published topics ``{name: type}``, from rclpy's graph."""
+        nodes: dict[str, dict[str, str]] = {}
+        for name, namespace in self.node.get_node_names_and_namespaces():
+            topics = self.node.get_publisher_names_and_types_by_node(name, namespace)
+            nodes[f"{namespace.rstrip('/')}/{name}"] = {t: types[0] for t, types in topics}
+        return nodes
+
+    def call(self, future: Any, timeout: float = 10.0) -> Any:
+        """Wait (while the executor thread spins) for a service future's result."""
+        end = time.monotonic() + timeout
+        while not future.done() and time.monotonic() < end:
+            time.sleep(0.01)
+        assert future.done(), "service call timed out"
+        return future.result()
+
+    def parameters(self, node: str = f"/{m.NODE_NAME}") -> Any:
+        """An rclpy parameter client of ``node`` (list, get, describe, set)."""
+        from rclpy.parameter_client import AsyncParameterClient
+
+        client = AsyncParameterClient(self.node, node)
+        assert client.wait_for_services(timeout_sec=20.0), f"no parameter services of {node}"
+        return client
+
+    def close(self) -> None:
+        """Stop the executor thread, destroy the node, shut the context down."""
+        self._stop.set()
+        self._executor.wake()
+        self._thread.join(5.0)
+        self._executor.shutdown()
+        self.node.destroy_node()
+        self.context.try_shutdown()
+
+
+def make_client(kind: str, domain: int) -> DdsClient | RclpyClient:
+    """A client node of ``kind`` (``rclpy`` or ``dds``)."""
+    return RclpyClient(domain) if kind == "rclpy" else DdsClient(domain)
+
+
+#: Whether the real-rclpy tests can run here (the ROS 2 Jazzy wheels installed).
+HAVE_RCLPY = rclpy_available()

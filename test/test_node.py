@@ -1,8 +1,9 @@
 """The rig: pacing, commands, publishing and stopping.
 
 First in-process against a fake transport with a hand-driven clock (exact sample counts),
-then across real processes on loopback: a rig process on the ``dds`` side (the real simulator)
-and this test process as a separate ROS node that watches it and sends commands.
+then across real processes on this host: a rig process (the real simulator) on either side of
+the middleware seam, and this test process as a separate ROS node (a real rclpy node, or the
+project's dds side) that watches it and sends commands.
 """
 
 from __future__ import annotations
@@ -224,21 +225,39 @@ def test_launch_file_compiles_and_declares_its_arguments() -> None:
 
 pytest.importorskip("cyclonedds", reason="the cross-process tests use the dds side")
 
-from rig_helpers import Client, start_rig, stop_rig, unique_domain  # noqa: E402
+from rig_helpers import HAVE_RCLPY, make_client, start_rig, stop_rig, unique_domain  # noqa: E402
 
 STEADY_20 = 20.0 / (0.1 + 0.1 * (0.0188 / 0.0282) ** 2)  # 138.46 rad/s
 
+#: (rig side, client side): the rig on rclpy watched by a real rclpy node, the dds side
+#: watched by a real rclpy node (Fast DDS, only ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST set),
+#: and the rig on rclpy watched by the project's dds side.
+PAIRINGS = [
+    pytest.param(pair, id=f"rig-{pair[0]}-client-{pair[1]}",
+                 marks=pytest.mark.skipif(not HAVE_RCLPY, reason="the ROS 2 Jazzy wheels are not installed"))
+    for pair in (("rclpy", "rclpy"), ("dds", "rclpy"), ("rclpy", "dds"))
+]
 
-@pytest.fixture(scope="module")
-def session(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
-    """One rig process watched for 10 s, with a NaN and a 20 N m command; then SIGTERM."""
-    domain, tag = unique_domain()
+#: Every topic the rig publishes, by its absolute name, with its type.
+PUBLISHED = {
+    ("/gear_rig/" + spec.name[2:] if spec.name.startswith("~/") else spec.name): spec.msgtype
+    for spec in m.TOPICS.values() if not spec.incoming
+}
+
+
+@pytest.fixture(scope="module", params=PAIRINGS)
+def session(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
+    """One rig process watched for 10 s by a client node in another process, with a NaN and a
+    20 N m command; then SIGTERM."""
+    rig_side, client_side = request.param
+    domain = unique_domain()
     log = tmp_path_factory.mktemp("rig") / "rig.log"
-    proc = start_rig(domain, tag, ["--set", "initial.state=steady", "--duration", "40"], log)
-    client = Client(domain, tag)
+    proc = start_rig(domain, ["--set", "initial.state=steady", "--duration", "40"], log, backend=rig_side)
+    client = make_client(client_side, domain)
     try:
         started = client.wait_for(lambda r: len(r.clock) >= 5 and len(r.signals) >= 5, 90.0)
         assert started, f"no data from the rig: {log.read_text(errors='replace')}"
+        graph = client.graph_of("/gear_rig", "/gear_rig/signals")
         t0 = time.time()
         events: dict[str, float] = {}
         while time.time() - t0 < 10.0:
@@ -255,11 +274,21 @@ def session(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
         client.wait_for(lambda r: False, 1.0)  # let the last messages arrive
         with client.lock:
             received = client.received
-        return {"received": received, "events": events, "status": status, "before_stop": before_stop, "log": log}
+        return {
+            "received": received, "events": events, "status": status, "before_stop": before_stop, "log": log,
+            "graph": graph, "pairing": request.param,
+        }
     finally:
         client.close()
         if proc.poll() is None:
             stop_rig(proc, 2.0)
+
+
+def test_the_client_sees_the_rig_node_with_every_topic(session: dict[str, Any]) -> None:
+    graph = session["graph"]
+    assert "/gear_rig" in graph, graph
+    topics = graph["/gear_rig"]
+    assert {name: topics.get(name) for name in PUBLISHED} == PUBLISHED
 
 
 def _signals(session: dict[str, Any]) -> np.ndarray:
@@ -335,3 +364,4 @@ def test_sigterm_publishes_the_last_block_and_exits_zero(session: dict[str, Any]
     assert len(session["received"].signals) > session["before_stop"]
     text = session["log"].read_text(errors="replace")
     assert "rig stopped" in text
+    assert "Traceback" not in text and "exception" not in text.lower()

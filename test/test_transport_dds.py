@@ -1,14 +1,13 @@
 """The ``dds`` side: wire format against rosbags' CDR, ROS 2 naming, QoS, USER_DATA, loopback.
 
-Every DDS participant made here uses :func:`loopback_config` (127.0.0.1 only, no multicast)
-and a domain id and discovery tag unique to this test process.
+Every DDS participant made here uses the configuration ``ROS_AUTOMATIC_DISCOVERY_RANGE=
+LOCALHOST`` gives (127.0.0.1 only, no multicast) and the domain id of this test process.
 """
 
 from __future__ import annotations
 
 import os
 import time
-import uuid
 
 import numpy as np
 import pytest
@@ -24,13 +23,13 @@ from gear_rig_sim.messages import TOPICS, TYPESTORE, TopicSpec
 from gear_rig_sim.signals import N_CHANNELS
 from gear_rig_sim.transport import dds
 from gear_rig_sim.transport.base import resolve_backend, resolve_topic
-from gear_rig_sim.transport.loopback import (
+from gear_rig_sim.transport.discovery import (
     cyclone_config,
     discovery_config,
     discovery_range,
     domain_id,
+    localhost_env,
     loopback_config,
-    loopback_env,
 )
 
 #: RIHS01 hashes of the Jazzy packages' own type descriptions (share/<pkg>/msg/<T>.json of a
@@ -44,8 +43,7 @@ JAZZY_GOLDEN_HASHES = {
     "rosgraph_msgs/msg/Clock": "RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564",
 }
 
-DOMAIN = 100 + os.getpid() % 100
-TAG = f"gear_rig_test_{os.getpid()}_{uuid.uuid4().hex[:8]}"
+DOMAIN = int(os.environ["ROS_DOMAIN_ID"])
 
 
 def _samples() -> dict[str, list[object]]:
@@ -157,7 +155,7 @@ def test_discovery_range_follows_rcl() -> None:
     assert discovery_range({"ROS_AUTOMATIC_DISCOVERY_RANGE": "bogus"}) == "LOCALHOST"
     assert discovery_range({"ROS_LOCALHOST_ONLY": "1", "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}) == "LOCALHOST"
     local = discovery_config({"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"})
-    assert "<AllowMulticast>false</AllowMulticast>" in local and '<Peer address="localhost"/>' in local
+    assert local == loopback_config() == discovery_config({"ROS_LOCALHOST_ONLY": "1"})
     assert "<Tag>ros_discovery_off_" in discovery_config({"ROS_AUTOMATIC_DISCOVERY_RANGE": "OFF"})
     assert discovery_config({}) == ""
     env = {"ROS_LOCALHOST_ONLY": "1", "CYCLONEDDS_URI": "file:///x.xml"}
@@ -165,14 +163,15 @@ def test_discovery_range_follows_rcl() -> None:
     assert domain_id({"ROS_DOMAIN_ID": "42"}) == 42 and domain_id({}) == 0
 
 
-def test_loopback_config_names_only_127_0_0_1() -> None:
-    xml = loopback_config("tag1")
+def test_localhost_binds_to_127_0_0_1_only() -> None:
+    """LOCALHOST: the loopback interface (where Fast DDS under LOCALHOST announces its
+    locators), no multicast, 127.0.0.1 the only peer; tests set nothing else."""
+    xml = loopback_config()
     assert '<NetworkInterface address="127.0.0.1" multicast="false"/>' in xml
     assert "<AllowMulticast>false</AllowMulticast>" in xml
-    assert "<Peer address=\"127.0.0.1\"/>" in xml and "<Tag>tag1</Tag>" in xml
-    env = loopback_env(17, "tag1", base={"ROS_LOCALHOST_ONLY": "0"})
-    assert env["ROS_DOMAIN_ID"] == "17" and env["CYCLONEDDS_URI"] == xml
-    assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST" and "ROS_LOCALHOST_ONLY" not in env
+    assert "<Peer address=\"127.0.0.1\"/>" in xml and "<Tag>" not in xml
+    env = localhost_env(17, base={"ROS_LOCALHOST_ONLY": "0", "CYCLONEDDS_URI": "x", "PATH": "/bin"})
+    assert env == {"ROS_DOMAIN_ID": "17", "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "PATH": "/bin"}
 
 
 def test_auto_backend_falls_back_to_dds_without_rclpy() -> None:
@@ -182,7 +181,7 @@ def test_auto_backend_falls_back_to_dds_without_rclpy() -> None:
 
 @pytest.fixture
 def pair() -> tuple[dds.DdsTransport, dds.DdsTransport]:
-    config = loopback_config(TAG)
+    config = loopback_config()
     rig = dds.DdsTransport("gear_rig", ros_domain_id=DOMAIN, config=config)
     client = dds.DdsTransport("client", ros_domain_id=DOMAIN, config=config)
     yield rig, client
@@ -261,7 +260,7 @@ def test_graph_sees_ros_names_types_and_hashes(pair: tuple[dds.DdsTransport, dds
 
 def test_a_second_domain_config_in_one_process_is_refused(pair: tuple[dds.DdsTransport, dds.DdsTransport]) -> None:
     with pytest.raises(dds.TransportError, match="another configuration"):
-        dds.DdsTransport("other", ros_domain_id=DOMAIN, config=loopback_config("different"))
+        dds.DdsTransport("other", ros_domain_id=DOMAIN, config=loopback_config().replace("<Domain>", "<Domain><General/>", 1))
     assert isinstance(pair[0].participant, DomainParticipant)
 
 

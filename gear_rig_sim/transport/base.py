@@ -22,6 +22,9 @@ from gear_rig_sim.params import Parameters
 
 Callback = Callable[[Any], None]
 
+#: Parameters rcl gives every node by itself: a params file may set them for the rig's node.
+RCL_NODE_PARAMETERS = ("use_sim_time", "start_type_description_service")
+
 #: ``handler(changes)`` gets parameter changes by dotted name and returns ``None`` to accept
 #: them or a reason to refuse them.
 ParameterHandler = Callable[[dict[str, Any]], "str | None"]
@@ -152,6 +155,7 @@ __all__ = [
     "BACKEND_CHOICES",
     "Callback",
     "Logger",
+    "RCL_NODE_PARAMETERS",
     "ParameterHandler",
     "Publisher",
     "Timer",

@@ -11,7 +11,7 @@ What a ROS 2 Jazzy graph on rmw_cyclonedds_cpp expects, and what this module doe
   (the RIHS01 hash of the Jazzy definition, from the rosbags type store), and the node's
   entities announced on ``ros_discovery_info``, so ``ros2 node list`` shows the node;
 - domain from ``ROS_DOMAIN_ID``; ``ROS_AUTOMATIC_DISCOVERY_RANGE`` / ``ROS_LOCALHOST_ONLY``
-  as rmw_cyclonedds applies them (:mod:`gear_rig_sim.transport.loopback`).
+  as rmw_cyclonedds applies them (:mod:`gear_rig_sim.transport.discovery`).
 
 Callbacks run on the thread that calls :meth:`DdsTransport.spin`: timers on the monotonic
 clock and subscriptions through one wait set.
@@ -21,14 +21,14 @@ structs' annotations at run time.
 """
 
 import logging
-import math
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Optional
 
 import numpy as np
+import yaml
 from cyclonedds._clayer import ddspy_take, ddspy_write
 from cyclonedds.core import DDSException, GuardCondition, InstanceState, ReadCondition, SampleState, ViewState, WaitSet
 from cyclonedds.domain import Domain, DomainParticipant
@@ -42,11 +42,13 @@ from cyclonedds.sub import DataReader, Subscriber
 from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 
-from gear_rig_sim.errors import TransportError
+from gear_rig_sim.errors import ConfigError, TransportError
 from gear_rig_sim.messages import NODE_NAME, TYPESTORE, QosProfile, TopicSpec, from_fields, type_hash
-from gear_rig_sim.params import Parameters
-from gear_rig_sim.transport.base import Callback, ParameterHandler, resolve_topic
-from gear_rig_sim.transport.loopback import cyclone_config, domain_id
+from gear_rig_sim.params import Parameters, check_names
+from gear_rig_sim.transport.base import RCL_NODE_PARAMETERS, Callback, ParameterHandler, resolve_topic
+from gear_rig_sim.transport.discovery import cyclone_config, domain_id
+from gear_rig_sim.transport.ros_args import params_file_values, parse_ros_args
+from gear_rig_sim.transport.timers import SteadyTimer, TimerSchedule
 
 # --- IDL structs: the Jazzy .msg files, field for field --------------------------------------
 
@@ -368,20 +370,6 @@ class DdsPublisherHandle:
 
 
 @dataclass
-class DdsTimer:
-    """A periodic callback of :class:`DdsTransport` (missed periods are skipped, not queued)."""
-
-    period: float  #: s
-    callback: Callable[[], None]
-    due: float  #: s, monotonic clock
-    cancelled: bool = False
-
-    def cancel(self) -> None:
-        """Stop calling the callback."""
-        self.cancelled = True
-
-
-@dataclass
 class _Subscription:
     reader: DataReader
     condition: ReadCondition
@@ -399,6 +387,10 @@ class DdsTransport:
         config: Cyclone DDS configuration (XML or URIs, comma separated); default the discovery
             range fragment followed by ``CYCLONEDDS_URI``, as rmw_cyclonedds builds it.
         announce: publish the node's entities on ``ros_discovery_info``.
+        args: the process's command line; its ``--ros-args`` (:mod:`.ros_args`) rename the
+            node, set its namespace, remap topics and override parameters, as rcl does.
+        defaults: accepted for the rclpy side's signature (parameters come from
+            :meth:`parameters`).
     """
 
     name = "dds"
@@ -410,12 +402,15 @@ class DdsTransport:
         ros_domain_id: Optional[int] = None,
         config: Optional[str] = None,
         announce: bool = True,
+        args: Optional[Sequence[str]] = None,
+        defaults: Optional[Parameters] = None,
     ) -> None:
-        self.node_name = node_name
-        self.namespace = namespace
+        self._ros_args = parse_ros_args(args or ())
+        self.node_name = self._ros_args.node_name or node_name
+        self.namespace = self._ros_args.namespace or namespace
         self.domain_id = domain_id() if ros_domain_id is None else ros_domain_id
         self._config = cyclone_config() if config is None else config
-        self._logger = logging.getLogger(f"gear_rig_sim.{node_name}")
+        self._logger = logging.getLogger(self.node_name)
         _acquire_domain(self.domain_id, self._config)
         self._closed = False
         try:
@@ -432,7 +427,7 @@ class DdsTransport:
         self._guard = GuardCondition(self._participant)
         self._waitset.attach(self._guard)
         self._stop = threading.Event()
-        self._timers: list[DdsTimer] = []
+        self._timers = TimerSchedule()
         self._subscriptions: list[_Subscription] = []
         self._publishers: list[DdsPublisherHandle] = []
         self._writer_gids: list[bytes] = []
@@ -462,9 +457,22 @@ class DdsTransport:
         writer = DataWriter(self._publisher, self._topic(dds_name, msgtype), qos=endpoint_qos(profile, msgtype))
         return writer
 
+    @property
+    def node_path(self) -> str:
+        """The node's fully qualified name, e.g. ``/gear_rig``."""
+        return resolve_topic("~", self.node_name, self.namespace)
+
+    def resolve(self, ros_name: str) -> str:
+        """A topic name as rcl resolves it for this node (namespace, ``~``, ``--ros-args -r``)."""
+        resolved = resolve_topic(ros_name, self.node_name, self.namespace)
+        for node, source, target in self._ros_args.remaps:
+            if node in (None, self.node_name) and resolve_topic(source, self.node_name, self.namespace) == resolved:
+                return resolve_topic(target, self.node_name, self.namespace)
+        return resolved
+
     def topic_name(self, ros_name: str) -> str:
         """The DDS topic of a ROS topic name of this node."""
-        return dds_topic_name(ros_name, self.node_name, self.namespace)
+        return "rt" + self.resolve(ros_name)
 
     def create_publisher(self, topic: TopicSpec) -> DdsPublisherHandle:
         """A publisher for ``topic`` with its QoS and type hash."""
@@ -499,8 +507,21 @@ class DdsTransport:
         self._discovery.write(info)
 
     def parameters(self, defaults: Parameters) -> Parameters:
-        """The parameters are the given ones: plain DDS has no ROS parameter service."""
-        return defaults
+        """``defaults`` with the ``--ros-args`` params files and ``-p`` values applied (plain DDS
+        has no parameter services, so they do not change while the node runs)."""
+        overrides: dict[str, Any] = {}
+        for path in self._ros_args.params_files:
+            try:
+                with open(path, encoding="utf-8") as handle:
+                    tree = yaml.safe_load(handle)
+            except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+                raise ConfigError("--params-file", f"{path}: cannot read a ROS 2 params file ({exc})") from None
+            overrides.update(params_file_values(tree, self.node_path, path))
+        overrides.update(self._ros_args.parameters)
+        for name in RCL_NODE_PARAMETERS:
+            overrides.pop(name, None)
+        check_names(overrides, f"ROS parameter of node {self.node_path}")
+        return defaults.with_overrides(overrides) if overrides else defaults
 
     def on_parameter_change(self, handler: ParameterHandler) -> None:
         """Nothing changes parameters at run time on this side."""
@@ -510,23 +531,9 @@ class DdsTransport:
         """The monotonic clock, s."""
         return time.monotonic()
 
-    def create_timer(self, period: float, callback: Callable[[], None]) -> DdsTimer:
+    def create_timer(self, period: float, callback: Callable[[], None]) -> SteadyTimer:
         """Call ``callback()`` every ``period`` s from :meth:`spin`."""
-        if not (math.isfinite(period) and period > 0.0):
-            raise ValueError(f"timer period must be positive (got {period})")
-        timer = DdsTimer(period, callback, self.now() + period)
-        self._timers.append(timer)
-        return timer
-
-    def _run_due_timers(self) -> None:
-        for timer in list(self._timers):
-            now = self.now()
-            if timer.cancelled or now < timer.due:
-                continue
-            missed = math.floor((now - timer.due) / timer.period)
-            timer.due += (missed + 1) * timer.period
-            timer.callback()
-        self._timers = [t for t in self._timers if not t.cancelled]
+        return self._timers.add(period, callback)
 
     def _take_all(self) -> None:
         mask = SampleState.Any | ViewState.Any | InstanceState.Any
@@ -543,10 +550,9 @@ class DdsTransport:
 
     def spin_once(self, timeout: float) -> None:
         """Run due timers and received messages, waiting up to ``timeout`` s for work."""
-        self._run_due_timers()
+        self._timers.run_due()
         self._take_all()
-        deadline = min((t.due for t in self._timers), default=self.now() + timeout)
-        wait = min(max(deadline - self.now(), 0.0), timeout)
+        wait = self._timers.wait_time(timeout)
         if wait > 0.0 and not self._stop.is_set():
             self._waitset.wait(int(wait * 1e9))
             self._guard.set(False)
@@ -588,7 +594,6 @@ class DdsTransport:
 __all__ = [
     "IDL_TYPES",
     "DdsPublisherHandle",
-    "DdsTimer",
     "DdsTransport",
     "dds_topic_name",
     "dds_type_name",

@@ -1,44 +1,52 @@
-"""The ``rclpy`` transport: a thin, real ``rclpy.node.Node`` named ``gear_rig``.
+"""The ``rclpy`` transport: a real ``rclpy.node.Node`` named ``gear_rig`` (ROS 2 Jazzy).
 
 Named ``rclpy_backend`` rather than ``rclpy``: a module ``gear_rig_sim/transport/rclpy.py``
-would be found instead of the real ``rclpy`` by any code run with this folder on ``sys.path``
-(scripts, some test runners), and ``import rclpy`` inside it would import itself.
+would be found instead of the real ``rclpy`` by any code run with this folder on ``sys.path``.
 
-The node declares every parameter of :data:`gear_rig_sim.params.SCHEMA` under its dotted name
-(so a ROS params file, ``--ros-args -p`` and ``ros2 param set`` work), validates changes in an
-on-set callback, creates publishers and subscriptions with explicit QoS and runs its timers on
-the steady clock. Callbacks run on a two-thread executor in two callback groups: timers in one,
-subscriptions in the other, so a command is received while the model advances.
-
-This side cannot run where ROS 2 is not installed; there its calls are type-checked against
-rclpy's own sources (``rclpy-intellisense``) and its message conversion
-(:mod:`.ros_convert`) is unit-tested.
+- **Context.** The node lives in a private :class:`rclpy.context.Context`, initialised with
+  the node's ``--ros-args`` (params file, ``-p``, remapping, ``__ns``, ``__node``) and without
+  rclpy's signal handlers: the rig stops itself on SIGINT/SIGTERM, publishing its last block.
+  Errors of ``rclpy.init`` and of the parameter overrides become a :class:`ConfigError`.
+- **Parameters.** Every entry of :data:`gear_rig_sim.params.SCHEMA` is declared under its
+  dotted name with the type of its default (``ros2 param describe`` shows unit, source and
+  rule). An integer given for a floating-point parameter (``-p load.drive_torque:=20``,
+  ``ros2 param set ... 25``) is taken as that double. A change is validated as a whole
+  parameter set, then offered to the rig, which refuses what cannot change while it runs.
+- **Messages.** Publishers send the CDR bytes of the rosbags Jazzy type store (the same bytes
+  the ``dds`` side and the recorder write); subscriptions are raw and decoded by rosbags. No
+  conversion to rclpy's message classes happens on the hot path.
+- **Threads.** :meth:`RclpyTransport.spin` runs the timers on the calling thread (the steady
+  clock, :mod:`.timers`) while a single-threaded executor on a second thread serves the
+  subscriptions and the parameter services; :meth:`spin` joins that thread before it returns,
+  so the rig's last tick and diagnostics never race an executor callback, and the node is
+  destroyed with no callback in flight.
 """
 
 from __future__ import annotations
 
+import os
+import tempfile
 import threading
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from typing import Any
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rclpy.clock import Clock, ClockType
 from rclpy.context import Context
-from rclpy.executors import MultiThreadedExecutor
+from rclpy.exceptions import ParameterException, ROSInterruptException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher as RosPublisher
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
-from rclpy.timer import Timer as RosTimer
 
-from gear_rig_sim.errors import ConfigError
-from gear_rig_sim.messages import NODE_NAME, QosProfile, TopicSpec
-from gear_rig_sim.params import SCHEMA, Parameters, default_params, from_flat
-from gear_rig_sim.transport.base import Callback, ParameterHandler
-from gear_rig_sim.transport.ros_convert import from_ros, message_class, to_ros
+from gear_rig_sim.errors import ConfigError, TransportError
+from gear_rig_sim.messages import NODE_NAME, TYPESTORE, QosProfile, TopicSpec
+from gear_rig_sim.params import SCHEMA, Parameters, check_names, default_params, from_flat
+from gear_rig_sim.transport.base import RCL_NODE_PARAMETERS, Callback, ParameterHandler
+from gear_rig_sim.transport.timers import SteadyTimer, TimerSchedule
 
 
 def ros_qos(profile: QosProfile) -> QoSProfile:
@@ -51,16 +59,61 @@ def ros_qos(profile: QosProfile) -> QoSProfile:
     )
 
 
-class GearRigNode(Node):
-    """The ROS node: parameters from the schema, validated on set."""
+def message_class(msgtype: str) -> Any:
+    """The generated rclpy class of ``pkg/msg/Name`` (imports ``pkg.msg``)."""
+    package, kind, name = msgtype.split("/")
+    module = __import__(f"{package}.{kind}", fromlist=[name])
+    return getattr(module, name)
 
-    def __init__(self, node_name: str, defaults: Mapping[str, Any]) -> None:
-        super().__init__(node_name)
+
+@contextmanager
+def _stderr_held() -> Iterator[list[str]]:
+    """Hold what C code writes to stderr (rcl logs its own ERROR line before it fails).
+
+    The text is handed back in the yielded list; the caller re-emits it on success and drops it
+    when the failure is reported in its own words.
+    """
+    held: list[str] = []
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as sink:
+        os.dup2(sink.fileno(), 2)
+        try:
+            yield held
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            sink.seek(0)
+            held.append(sink.read().decode(errors="replace"))
+
+
+def _as_double(parameter: Parameter) -> Parameter:
+    """An INTEGER value for a floating-point parameter, as the DOUBLE it means."""
+    spec = SCHEMA.get(parameter.name)
+    if spec is not None and isinstance(spec.default, float) and parameter.type_ == Parameter.Type.INTEGER:
+        return Parameter(parameter.name, Parameter.Type.DOUBLE, float(parameter.value))
+    return parameter
+
+
+class GearRigNode(Node):
+    """The ROS node: the schema's parameters, typed, described and validated on set."""
+
+    def __init__(self, node_name: str, defaults: Mapping[str, Any], context: Context) -> None:
+        super().__init__(node_name, context=context)
+        # Overrides (params file, -p) are held by rclpy until declaration; integers meant as
+        # doubles are fixed before the declared types are checked against them.
+        overrides: dict[str, Parameter] = self._parameter_overrides
+        for name, parameter in list(overrides.items()):
+            overrides[name] = _as_double(parameter)
+        unknown = {name: None for name in overrides if name not in RCL_NODE_PARAMETERS}
+        check_names(unknown, f"ROS parameter of node {self.get_fully_qualified_name()}")
         for key, spec in SCHEMA.items():
             unit = f" [{spec.unit}]" if spec.unit else ""
-            descriptor = ParameterDescriptor(description=f"{spec.doc}{unit}", dynamic_typing=True)
+            descriptor = ParameterDescriptor(
+                name=key, description=f"{spec.doc}{unit}", additional_constraints=spec.rule
+            )
             self.declare_parameter(key, defaults[key], descriptor)
         self.handler: ParameterHandler | None = None
+        self.add_pre_set_parameters_callback(lambda params: [_as_double(p) for p in params])
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
     def values(self) -> dict[str, Any]:
@@ -80,35 +133,28 @@ class GearRigNode(Node):
 
 
 class RclpyPublisher:
-    """Publishes rosbags message values as rclpy messages."""
+    """Publishes rosbags message values as their CDR bytes."""
 
-    def __init__(self, publisher: RosPublisher) -> None:
+    def __init__(self, publisher: RosPublisher, msgtype: str) -> None:
         self._publisher = publisher
+        self._msgtype = msgtype
 
     def publish(self, msg: Any) -> None:
-        """Convert and publish one message."""
-        self._publisher.publish(to_ros(msg, message_class))
-
-
-class RclpyTimer:
-    """A steady-clock timer of :class:`RclpyTransport`."""
-
-    def __init__(self, timer: RosTimer) -> None:
-        self._timer = timer
-
-    def cancel(self) -> None:
-        """Stop calling the callback."""
-        self._timer.cancel()
+        """Serialize (rosbags) and publish one message."""
+        self._publisher.publish(bytes(TYPESTORE.serialize_cdr(msg, self._msgtype)))
 
 
 class RclpyTransport:
     """One ROS 2 node through rclpy.
 
     Args:
-        node_name: the node's name.
-        args: command-line arguments for ``rclpy.init`` (``--ros-args ...``).
+        node_name: the node's name (``--ros-args -r __node:=...`` renames it).
+        args: the process's command line for ``rclpy.init`` (``[prog, '--ros-args', ...]``).
         defaults: parameter defaults by dotted name (e.g. a config file with ``--set``);
             ROS parameter overrides (params file, ``-p``) win over them.
+
+    Raises:
+        ConfigError: bad ``--ros-args`` or parameter overrides.
     """
 
     name = "rclpy"
@@ -120,21 +166,30 @@ class RclpyTransport:
         defaults: Parameters | None = None,
     ) -> None:
         self._context = Context()
-        # The rig handles SIGINT/SIGTERM itself, so that it can publish its last block.
-        rclpy.init(
-            args=list(args) if args is not None else None,
-            context=self._context,
-            signal_handler_options=SignalHandlerOptions.NO,
-        )
+        argv = list(args) if args is not None else ["gear_rig_node"]
+        with _stderr_held() as held:
+            try:
+                rclpy.init(args=argv, context=self._context, signal_handler_options=SignalHandlerOptions.NO)
+            except Exception as exc:  # rclpy's RCLError family lives in its C extension
+                self._context.try_shutdown()
+                raise ConfigError("--ros-args", _init_error(exc)) from None
+        _echo(held)
         flat = (defaults or default_params()).to_flat()
-        self._node = GearRigNode(node_name, flat)
-        self._executor = MultiThreadedExecutor(num_threads=2, context=self._context)
+        try:
+            self._node = GearRigNode(node_name, flat, self._context)
+        except ParameterException as exc:
+            self._context.try_shutdown()
+            raise ConfigError("--ros-args", f"parameter override refused: {exc}") from None
+        except BaseException:
+            self._context.try_shutdown()
+            raise
+        self._executor = SingleThreadedExecutor(context=self._context)
         self._executor.add_node(self._node)
-        self._timer_group = MutuallyExclusiveCallbackGroup()
-        self._subscription_group = MutuallyExclusiveCallbackGroup()
-        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._timers = TimerSchedule()
         self._stop = threading.Event()
+        self._wake = threading.Event()
         self._closed = False
+        self._executor_error: BaseException | None = None
 
     @property
     def node(self) -> GearRigNode:
@@ -143,51 +198,83 @@ class RclpyTransport:
 
     @property
     def logger(self) -> Any:
-        """The node's rcutils logger."""
+        """The node's rcutils logger (``[INFO] [time] [gear_rig]: ...``, and ``/rosout``)."""
         return self._node.get_logger()
+
+    @property
+    def node_path(self) -> str:
+        """The node's fully qualified name, e.g. ``/gear_rig``."""
+        return str(self._node.get_fully_qualified_name())
+
+    def resolve(self, topic: str) -> str:
+        """A topic name as this node resolves it (namespace, ``~``, remapping)."""
+        return str(self._node.resolve_topic_name(topic))
 
     def parameters(self, defaults: Parameters) -> Parameters:
         """The node's parameters, validated (``defaults`` were given at construction)."""
         return from_flat(self._node.values())
 
     def on_parameter_change(self, handler: ParameterHandler) -> None:
-        """Ask ``handler(changes)`` about every accepted-looking change; it returns a reason to refuse."""
+        """Ask ``handler(changes)`` about every valid change; it returns a reason to refuse."""
         self._node.handler = handler
 
     def create_publisher(self, topic: TopicSpec) -> RclpyPublisher:
         """A publisher with the topic's QoS."""
         publisher = self._node.create_publisher(message_class(topic.msgtype), topic.name, ros_qos(topic.qos))
-        return RclpyPublisher(publisher)
+        return RclpyPublisher(publisher, topic.msgtype)
 
     def create_subscription(self, topic: TopicSpec, callback: Callback) -> None:
         """Call ``callback(msg)`` (a rosbags value) for every message on ``topic``."""
         msgtype = topic.msgtype
 
-        def receive(msg: Any) -> None:
-            callback(from_ros(msg, msgtype))
+        def receive(data: bytes) -> None:
+            callback(TYPESTORE.deserialize_cdr(data, msgtype))
 
         self._node.create_subscription(
-            message_class(msgtype), topic.name, receive, ros_qos(topic.qos),
-            callback_group=self._subscription_group,
+            message_class(msgtype), topic.name, receive, ros_qos(topic.qos), raw=True
         )
 
-    def create_timer(self, period: float, callback: Callable[[], None]) -> RclpyTimer:
-        """Call ``callback()`` every ``period`` s of the steady clock."""
-        timer = self._node.create_timer(period, callback, callback_group=self._timer_group, clock=self._steady)
-        return RclpyTimer(timer)
+    def create_timer(self, period: float, callback: Callable[[], None]) -> SteadyTimer:
+        """Call ``callback()`` every ``period`` s of the steady clock, from :meth:`spin`."""
+        return self._timers.add(period, callback)
 
     def now(self) -> float:
         """The steady clock, s."""
-        return float(self._steady.now().nanoseconds) * 1e-9
+        return self._timers.now()
+
+    def _serve(self) -> None:
+        """The executor thread: subscriptions and parameter services until the stop."""
+        try:
+            while not self._stop.is_set() and self._context.ok():
+                self._executor.spin_once(timeout_sec=0.1)
+        except (ExternalShutdownException, ROSInterruptException):
+            pass
+        except BaseException as exc:  # handed to the spinning thread, which raises it
+            self._executor_error = exc
+            self.request_stop()
 
     def spin(self) -> None:
-        """Run callbacks until :meth:`request_stop` or the context's shutdown."""
-        while not self._stop.is_set() and self._context.ok():
-            self._executor.spin_once(timeout_sec=0.1)
+        """Run the timers here and the node's callbacks on an executor thread, until
+        :meth:`request_stop`; the executor thread has ended when this returns."""
+        server = threading.Thread(target=self._serve, name="gear_rig-executor", daemon=True)
+        server.start()
+        try:
+            while not self._stop.is_set() and self._context.ok():
+                self._timers.run_due()
+                wait = self._timers.wait_time(0.1)
+                if wait > 0.0:
+                    self._wake.wait(wait)
+        finally:
+            self._stop.set()
+            self._executor.wake()
+            server.join()
+        if self._executor_error is not None:
+            raise TransportError(f"rclpy executor failed: {self._executor_error}") from self._executor_error
 
     def request_stop(self) -> None:
         """Make :meth:`spin` return (safe from signal handlers and other threads)."""
         self._stop.set()
+        self._wake.set()
 
     def shutdown(self) -> None:
         """Destroy the node and shut the context down; harmless to repeat."""
@@ -195,9 +282,25 @@ class RclpyTransport:
             return
         self._closed = True
         self._stop.set()
+        self._timers.clear()
         self._executor.shutdown()
         self._node.destroy_node()
         self._context.try_shutdown()
 
 
-__all__ = ["GearRigNode", "RclpyPublisher", "RclpyTimer", "RclpyTransport", "ros_qos"]
+def _init_error(exc: BaseException) -> str:
+    """rclpy.init's error in one line, without rcl's source locations."""
+    text = " ".join(str(exc).split())
+    if type(exc).__name__ == "UnknownROSArgsError":
+        return f"unknown ROS arguments {text}"
+    return text.split(", at /")[0].removeprefix("failed to initialize rcl: ")
+
+
+def _echo(held: list[str]) -> None:
+    """Write held stderr text back (what rcl said while it succeeded)."""
+    text = "".join(held)
+    if text:
+        os.write(2, text.encode())
+
+
+__all__ = ["GearRigNode", "RclpyPublisher", "RclpyTransport", "message_class", "ros_qos"]

@@ -1,0 +1,65 @@
+"""SIGINT and SIGTERM as a request to stop, from the first instant of a command.
+
+Light on purpose (no numba, no middleware): the command line installs the handlers before it
+imports or starts anything heavy, and hands the request to the rig once the rig exists.
+"""
+
+from __future__ import annotations
+
+import signal
+import threading
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from types import FrameType
+from typing import Protocol
+
+
+class Stoppable(Protocol):
+    """Something that stops at its next opportunity when asked (the live rig)."""
+
+    def request_stop(self) -> None: ...
+
+
+class StopRequest:
+    """A stop asked for (by a signal) before or after the thing to stop exists."""
+
+    def __init__(self) -> None:
+        self._event = threading.Event()
+        self._target: Stoppable | None = None
+
+    def set(self) -> None:
+        """Ask for the stop; the target, once attached, stops at its next opportunity."""
+        self._event.set()
+        if self._target is not None:
+            self._target.request_stop()
+
+    def is_set(self) -> bool:
+        """Whether a stop was asked for."""
+        return self._event.is_set()
+
+    def attach(self, target: Stoppable) -> None:
+        """Hand the stop to ``target`` (at once if it was asked for already)."""
+        self._target = target
+        if self._event.is_set():
+            target.request_stop()
+
+
+@contextmanager
+def stop_on_signals(on_signal: Callable[[], None]) -> Iterator[None]:
+    """SIGINT and SIGTERM call ``on_signal()`` (main thread only; restored afterwards)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum: int, frame: FrameType | None) -> None:
+        on_signal()
+
+    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)
+
+
+__all__ = ["StopRequest", "Stoppable", "stop_on_signals"]

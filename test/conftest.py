@@ -1,0 +1,23 @@
+"""Test-wide set-up: every ROS/DDS process stays on this machine, in a domain of its own.
+
+The test process and everything it starts run with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``
+and a ``ROS_DOMAIN_ID`` chosen from the process id (100-199), so concurrent test runs on one
+host do not see each other and nothing is sent off the machine. Settings that would change how
+the middleware discovers (a Cyclone or Fast DDS profile, another RMW) are removed.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from gear_rig_sim.transport.discovery import localhost_env  # noqa: E402
+
+_domain = int(os.environ.get("GEAR_RIG_TEST_DOMAIN") or 100 + os.getpid() % 100)
+_env = localhost_env(_domain)
+for _name in set(os.environ) - set(_env):
+    del os.environ[_name]
+os.environ.update(_env)
