@@ -1,6 +1,8 @@
-"""Benchmark of the live rig on the ``dds`` side (loopback only).
+"""Benchmark of the live rig on both sides of the middleware seam (this host only).
 
-Three figures, each from a real rig process watched by a separate client node:
+For each side (``rclpy``: a real rclpy node on Fast DDS; ``dds``: Cyclone DDS with ROS 2
+naming), three figures, each from a real rig process watched by a separate client node (a real
+rclpy node where the ROS 2 wheels are installed, else the dds side; ``--client``):
 
 1. the largest output sample rate (all channels on ``~/signals``) the rig sustains in real
    time: every sample received, real-time factor 1 within 1 %, no lag built up;
@@ -9,9 +11,12 @@ Three figures, each from a real rig process watched by a separate client node:
    that reflects it (the pinion speed leaves its old steady value), and the rig's own figure
    (``command_latency`` in ``/diagnostics``: command received -> its block published).
 
-Targets (issue 3): 50 kHz in real time using under one core; latency under two ticks.
+Targets: the rclpy side at no more CPU than the dds side; 500 kHz sustained on both; latency
+under two ticks (20 ms at the default 100 Hz).
 
-Run: ``python bench/bench_node.py [--seconds S] [--rates 50000,100000,...]``
+Every process runs with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and a domain of its own.
+
+Run: ``python bench/bench_node.py [--sides rclpy,dds] [--seconds S] [--rates 50000,100000,...]``
 """
 
 from __future__ import annotations
@@ -30,22 +35,24 @@ import psutil
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(ROOT / "test")]
 
-from rig_helpers import Client, start_rig, stop_rig, unique_domain  # noqa: E402
+import conftest  # noqa: E402,F401  (this process: LOCALHOST discovery, a domain of its own)
+from rig_helpers import HAVE_RCLPY, make_client, start_rig, stop_rig, unique_domain  # noqa: E402
 
 from gear_rig_sim.signals import INDEX  # noqa: E402
 
 TICK = 0.01  # s, the default rig.tick_rate of 100 Hz
 
 
-def _session(rate: float, seconds: float, tmp: Path, extra: tuple[str, ...] = ()) -> dict[str, Any]:
-    """Run a rig at ``rate`` Hz output for ``seconds`` s of steady watching."""
-    domain, tag = unique_domain()
-    args = ["--set", "initial.state=steady", "--set", f"output.sample_rate={rate}", "--duration", str(seconds + 60), *extra]
-    proc = start_rig(domain, tag, args, tmp / f"rig_{int(rate)}.log")
-    client = Client(domain, tag)
+def _session(side: str, client_kind: str, rate: float, seconds: float, tmp: Path) -> dict[str, Any]:
+    """Run a rig on ``side`` at ``rate`` Hz output for ``seconds`` s of steady watching."""
+    domain = unique_domain()
+    args = ["--set", "initial.state=steady", "--set", f"output.sample_rate={rate}", "--duration", str(seconds + 60)]
+    log = tmp / f"rig_{side}_{int(rate)}.log"
+    proc = start_rig(domain, args, log, backend=side)
+    client = make_client(client_kind, domain)
     try:
         if not client.wait_for(lambda r: len(r.diagnostics) >= 2, 90.0):
-            raise RuntimeError(f"rig at {rate:g} Hz sent nothing: {(tmp / f'rig_{int(rate)}.log').read_text()}")
+            raise RuntimeError(f"rig at {rate:g} Hz sent nothing: {log.read_text()}")
         ps = psutil.Process(proc.pid)
         with client.lock:
             n0 = len(client.received.signals)
@@ -69,6 +76,7 @@ def _session(rate: float, seconds: float, tmp: Path, extra: tuple[str, ...] = ()
             "lag_end": float(diags[-1]["lag"]) if diags else float("inf"),
             "overruns": overruns,
             "kernel_step": statistics.median(float(d["kernel_time_per_step"]) for d in diags) if diags else float("nan"),
+            "kernel_share": statistics.median(float(d["kernel_share"]) for d in diags) if diags else float("nan"),
             "contiguous": contiguous,
             "received_rate": (len(t) - 1) / (t[-1] - t[0]) if len(t) > 1 else 0.0,
             "client": client,
@@ -121,53 +129,84 @@ def _latency(session: dict[str, Any], repeats: int) -> list[float]:
     return out
 
 
+def _rates(side: str, client_kind: str, rates: list[float], seconds: float, tmp: Path) -> float:
+    """The largest of ``rates`` the rig on ``side`` sustains in real time (ascending, until one fails)."""
+    best = 0.0
+    for rate in rates:
+        s = _session(side, client_kind, rate, seconds, tmp)
+        try:
+            ok = _sustained(s)
+            print(
+                f"  {side:>5} {rate:>9.0f} Hz: real-time factor {s['rtf']:.3f} (min {s['rtf_min']:.3f}), "
+                f"CPU {100 * s['cpu_share']:.0f} % of one core, lag max {1e3 * s['lag_max']:.1f} ms "
+                f"(end {1e3 * s['lag_end']:.1f} ms), overruns {s['overruns']}, "
+                f"kernel {1e9 * s['kernel_step']:.0f} ns/step, received {s['received_rate']:.0f} samples/s, "
+                f"contiguous {s['contiguous']}, empty samples {getattr(s['client'], 'empty', 0)} -> "
+                f"{'sustained' if ok else 'NOT sustained'}",
+                flush=True,
+            )
+        finally:
+            _close(s)
+        if not ok:
+            break
+        best = rate
+    return best
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=4.0, help="watching time per rate (default %(default)s s)")
-    parser.add_argument("--rates", default="50000,100000,200000,500000,1000000", help="output sample rates to try, Hz")
+    parser.add_argument("--sides", default="rclpy,dds" if HAVE_RCLPY else "dds", help="rig sides to measure")
+    parser.add_argument("--client", choices=("rclpy", "dds"), default="rclpy" if HAVE_RCLPY else "dds",
+                        help="the watching client's side (default: %(default)s)")
+    parser.add_argument("--seconds", type=float, default=4.0, help="watching time per session (default %(default)s s)")
+    parser.add_argument("--repeats", type=int, default=3, help="CPU sessions per side, alternating (default %(default)s)")
+    parser.add_argument("--rates", default="50000,100000,200000,500000", help="output sample rates to try, Hz")
     parser.add_argument("--latency-repeats", type=int, default=12)
     args = parser.parse_args(argv)
     rates = [float(r) for r in args.rates.split(",")]
+    sides = args.sides.split(",")
+    cpu: dict[str, list[float]] = {side: [] for side in sides}
+    rest: dict[str, list[float]] = {side: [] for side in sides}
+    latency: dict[str, tuple[list[float], float]] = {}
+    best: dict[str, float] = {}
     with tempfile.TemporaryDirectory() as tmpdir:
         tmp = Path(tmpdir)
-        print(f"machine: {psutil.cpu_count()} logical CPUs; dt = 1e-6 s (1e6 integrator steps per simulated second)")
-        best = 0.0
-        latencies: list[float] = []
-        rig_latency = float("nan")
-        default_cpu = float("nan")
-        for rate in rates:
-            s = _session(rate, args.seconds, tmp)
-            try:
-                ok = _sustained(s)
-                print(
-                    f"{rate:>9.0f} Hz: real-time factor {s['rtf']:.3f} (min {s['rtf_min']:.3f}), "
-                    f"CPU {100 * s['cpu_share']:.0f} % of one core, lag max {1e3 * s['lag_max']:.1f} ms "
-                    f"(end {1e3 * s['lag_end']:.1f} ms), "
-                    f"overruns {s['overruns']}, kernel {1e9 * s['kernel_step']:.0f} ns/step, "
-                    f"received {s['received_rate']:.0f} samples/s, contiguous {s['contiguous']} -> "
-                    f"{'sustained' if ok else 'NOT sustained'}"
-                )
-                if ok:
-                    best = max(best, rate)
-                if rate == 50000.0:
-                    default_cpu = s["cpu_share"]
-                    latencies = _latency(s, args.latency_repeats)
-                    time.sleep(1.2)
-                    with s["client"].lock:
-                        rig_latency = float(s["client"].received.diagnostics[-1][1]["command_latency"])
-            finally:
-                _close(s)
-            if not ok:
-                break
-        print(f"largest output sample rate sustained in real time: {best:.0f} Hz")
-        print(f"CPU share at the defaults (50 kHz, 100 Hz ticks): {100 * default_cpu:.1f} % of one core")
-        if latencies:
-            ms = sorted(1e3 * x for x in latencies)
-            print(
-                f"command -> first reflecting block: median {statistics.median(ms):.1f} ms, "
-                f"max {ms[-1]:.1f} ms ({ms[-1] / (1e3 * TICK):.2f} ticks at 100 Hz); "
-                f"rig-side (received -> published) last: {1e3 * rig_latency:.2f} ms"
-            )
+        print(f"machine: {psutil.cpu_count()} logical CPUs; dt = 1e-6 s (1e6 integrator steps per simulated second); "
+              f"client: {args.client}")
+        print("CPU at the defaults (50 kHz, 100 Hz ticks), sides alternating:")
+        for i in range(args.repeats):
+            for side in sides:
+                s = _session(side, args.client, 50000.0, args.seconds, tmp)
+                try:
+                    cpu[side].append(s["cpu_share"])
+                    rest[side].append(s["cpu_share"] - s["kernel_share"])
+                    print(f"  {side:>5}: {100 * s['cpu_share']:.1f} % of one core, of which the kernel "
+                          f"{100 * s['kernel_share']:.1f} % ({1e9 * s['kernel_step']:.0f} ns/step)", flush=True)
+                    if i == 0:
+                        measured = _latency(s, args.latency_repeats)
+                        time.sleep(1.2)
+                        with s["client"].lock:
+                            latency[side] = (measured, float(s["client"].received.diagnostics[-1][1]["command_latency"]))
+                finally:
+                    _close(s)
+        print("largest output sample rate in real time:")
+        for side in sides:
+            best[side] = _rates(side, args.client, rates, args.seconds, tmp)
+    print("\nside   | CPU at the defaults (median) | outside the kernel | largest rate | command -> effect (median / max)")
+    for side in sides:
+        ms = sorted(1e3 * x for x in latency[side][0])
+        print(
+            f"{side:<6} | {100 * statistics.median(cpu[side]):>5.1f} % of one core         | "
+            f"{100 * statistics.median(rest[side]):>5.1f} %            | {best[side]:>9.0f} Hz | "
+            f"{statistics.median(ms):.1f} / {ms[-1]:.1f} ms ({ms[-1] / (1e3 * TICK):.2f} ticks); "
+            f"rig-side last {1e3 * latency[side][1]:.2f} ms"
+        )
+    print("targets: rclpy CPU <= dds CPU; 500000 Hz sustained on both; latency < 2 ticks (20 ms)")
+    if "rclpy" in cpu and "dds" in cpu:
+        total = statistics.median(cpu["rclpy"]) / statistics.median(cpu["dds"])
+        outside = statistics.median(rest["rclpy"]) / statistics.median(rest["dds"])
+        print(f"rclpy / dds CPU at the defaults: {total:.2f} in all, {outside:.2f} outside the kernel "
+              f"-> {'met' if total <= 1.0 else 'NOT met'}")
     return 0
 
 

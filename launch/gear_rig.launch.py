@@ -9,6 +9,11 @@ Arguments:
     record       an MCAP file to record the rig's topics to ('' = no recording)
     rerun        Rerun viewer mode: spawn, save:FILE.rrd, connect[:URL] ('' = no viewer)
     namespace    the node's namespace (default: none)
+
+Kept minimal on purpose: there are no wheels of ROS 2's launch packages, so this file is only
+compiled by the test suite, never run there. What it starts is the command the tests do run:
+`gear_rig_node --ros-args --params-file FILE [-r __ns:=/NS]` (plus `--record`, `--rerun`),
+exercised across processes in test/test_transport_rclpy.py.
 """
 
 import os

@@ -150,10 +150,13 @@ class DdsClient(_Recording):
         self.transport = DdsTransport("gear_rig_test_client", ros_domain_id=domain)
         t = self.transport
         for key in RECORDED:
-            t.create_subscription(remote(key, rig), lambda msg, key=key: self.handle(key, msg))
+            t.create_subscription(remote(key, rig), self._handler(key))
         self._torque = t.create_publisher(remote("torque_cmd", rig))
         self._thread = threading.Thread(target=t.spin, name="client-spin", daemon=True)
         self._thread.start()
+
+    def _handler(self, key: str) -> Callable[[Any], None]:
+        return lambda msg: self.handle(key, msg)
 
     def send_torque(self, value: float) -> float:
         """Publish ``~/torque_cmd``; the wall time (s, Unix) it was sent."""
@@ -217,6 +220,7 @@ class RclpyClient(_Recording):
         from gear_rig_sim.transport.rclpy_backend import message_class, ros_qos
 
         super().__init__()
+        self.empty = 0  #: empty samples Fast DDS delivered (counted, not decoded)
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
         self.node = Node("gear_rig_test_client", context=self.context)
@@ -224,6 +228,10 @@ class RclpyClient(_Recording):
             spec = remote(key, rig)
 
             def receive(data: bytes, key: str = key, msgtype: str = spec.msgtype) -> None:
+                if not data:  # Fast DDS hands over empty samples from a flooded Cyclone writer
+                    with self.lock:
+                        self.empty += 1
+                    return
                 self.handle(key, TYPESTORE.deserialize_cdr(data, msgtype))
 
             self.node.create_subscription(message_class(spec.msgtype), spec.name, receive, ros_qos(spec.qos), raw=True)

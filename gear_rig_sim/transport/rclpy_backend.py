@@ -228,7 +228,8 @@ class RclpyTransport:
         msgtype = topic.msgtype
 
         def receive(data: bytes) -> None:
-            callback(TYPESTORE.deserialize_cdr(data, msgtype))
+            if len(data) >= 4:  # Fast DDS can hand over empty samples from a flooded foreign writer
+                callback(TYPESTORE.deserialize_cdr(data, msgtype))
 
         self._node.create_subscription(
             message_class(msgtype), topic.name, receive, ros_qos(topic.qos), raw=True
