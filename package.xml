@@ -9,6 +9,8 @@
   <maintainer email="gear-rig-sim@example.com">gear_rig_sim developers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- Python 3.11-3.13 (setup.py python_requires): rerun-sdk 0.41 needs 3.11, ROS 2 Jazzy's
+       wheels stop at 3.13; scripts/test-pythons.sh tests each. -->
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

@@ -11,7 +11,9 @@ setup(
     version="0.1.0",
     description="Virtual spur gear test rig for ROS 2 (numba Newmark model, MCAP, Rerun)",
     license="Apache-2.0",
-    python_requires=">=3.10",
+    # rerun-sdk 0.41 needs 3.11; the ROS 2 Jazzy wheels and numba 0.68 stop at 3.13
+    # (scripts/test-pythons.sh tests each).
+    python_requires=">=3.11, <3.14",
     packages=find_packages(exclude=["test", "test.*", "bench"]),
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),

@@ -1,5 +1,6 @@
 # Sourced by the scripts in this folder: make (or refresh) the project's virtual environment in
-# .venv from nothing but a Python 3.10+ interpreter, then put it first on PATH.
+# .venv from nothing but a Python 3.11-3.13 interpreter (PYTHON=python3.12 picks one), then put
+# it first on PATH.
 # ROS 2 Jazzy (rclpy on Fast DDS) comes from its Python wheels (the `ros` extra); where they do
 # not install (no wheels for this platform), the rig runs on its Cyclone DDS side instead.
 set -euo pipefail
@@ -11,9 +12,18 @@ WANT="$(cat "$ROOT/setup.py" "$ROOT/scripts/constraints.txt" "$ROOT/scripts/_ven
 EXTRAS="dds,viewer,plots,test,dask"
 # pip, quiet; a machine whose pip configuration names package folders that do not exist makes
 # pip warn about each one for every package: those lines say nothing about this project.
+# setuptools' editable-install notice is silenced the same way.
 pip_install() {
-  "$VENV/bin/python" -m pip install -q "$@" 2>&1 | { grep -v "^WARNING: Location '.*' is ignored" || true; } >&2
+  PYTHONWARNINGS="ignore:Editable installation" "$VENV/bin/python" -m pip install -q "$@" 2>&1 \
+    | { grep -v "^WARNING: Location '.*' is ignored" || true; } >&2
 }
+# The promise of setup.py (python_requires), checked before anything is made.
+if ! "$PY" -c 'import sys; sys.exit(not (3, 11) <= sys.version_info[:2] <= (3, 13))' 2>/dev/null; then
+  echo "gear_rig_sim: needs Python 3.11, 3.12 or 3.13 (rerun-sdk 0.41 needs 3.11, the ROS 2 Jazzy wheels" \
+    "stop at 3.13); $PY is $("$PY" -c 'import platform; print(platform.python_version())' 2>/dev/null || echo missing)." \
+    "Choose one with PYTHON=python3.12" >&2
+  exit 2
+fi
 if [ ! -x "$VENV/bin/python" ] || [ "$(cat "$STAMP" 2>/dev/null)" != "$WANT" ]; then
   echo "gear_rig_sim: preparing the virtual environment in $VENV ..." >&2
   # An environment from before the ROS wheels holds rclpy-intellisense, whose rclpy/*.py shadow

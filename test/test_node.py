@@ -25,6 +25,7 @@ from gear_rig_sim.params import Parameters, load_params
 from gear_rig_sim.signals import INDEX
 
 RATE = 50_000.0
+STEADY_20 = 20.0 / (0.1 + 0.1 * (0.0188 / 0.0282) ** 2)  # 138.46 rad/s
 
 
 class FakeTimer:
@@ -185,6 +186,35 @@ def test_commands_are_checked_applied_at_once_and_counted() -> None:
     assert values["dropped_commands"] == 4 and values["accepted_commands"] == 1
 
 
+def test_refused_commands_are_logged_once_a_second_with_their_count(caplog: pytest.LogCaptureFixture) -> None:
+    rig, transport, _ = _rig()
+    command = transport.subscriptions["~/torque_cmd"]
+    with caplog.at_level(logging.WARNING, logger="fake_rig"):
+        for _ in range(50):
+            command(m.float64_msg(float("nan")))
+            transport.time += 0.01  # 50 refusals over 0.5 s: one line now, the rest held
+        assert [r.getMessage().split(":")[0] for r in caplog.records] == ["command refused"]
+        transport.time += 0.6
+        rig.publish_diagnostics()  # the diagnostics timer flushes what was held
+        assert caplog.records[-1].getMessage().startswith("49 commands refused (the last shown): torque command nan")
+        rig.publish_diagnostics()
+        assert len(caplog.records) == 2
+    assert rig.stats.commands_dropped == 50
+
+
+def test_status_line_names_the_state(caplog: pytest.LogCaptureFixture) -> None:
+    rig, transport, _ = _rig()
+    transport.time += 0.02
+    rig.tick()
+    with caplog.at_level(logging.INFO, logger="fake_rig"):
+        rig.publish_diagnostics()
+    line = caplog.records[-1].getMessage()
+    for part in ("t = ", "real-time factor", "lag", "pressure angle", "rad (", "contact ratio", "pinion speed"):
+        assert part in line, line
+    speed = float(line.split("pinion speed ")[1].split(" ")[0])
+    assert speed == pytest.approx(45.0 / 20.0 * STEADY_20, rel=0.02)
+
+
 def test_parameter_changes_only_for_live_parameters() -> None:
     rig, transport, _ = _rig()
     assert "cannot change" in transport.handler({"pinion.mass": 1.0})
@@ -226,8 +256,6 @@ def test_launch_file_compiles_and_declares_its_arguments() -> None:
 pytest.importorskip("cyclonedds", reason="the cross-process tests use the dds side")
 
 from rig_helpers import HAVE_RCLPY, make_client, start_rig, stop_rig, unique_domain  # noqa: E402
-
-STEADY_20 = 20.0 / (0.1 + 0.1 * (0.0188 / 0.0282) ** 2)  # 138.46 rad/s
 
 #: (rig side, client side): the rig on rclpy watched by a real rclpy node, the dds side
 #: watched by a real rclpy node (Fast DDS, only ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST set),

@@ -141,6 +141,14 @@ def test_ros_args_errors_are_one_line(backend: str, ros_args: list[str], message
     assert result.stdout == ""
 
 
+def _catches_sigterm(pid: int) -> bool:
+    """Whether process ``pid`` has a handler for SIGTERM installed."""
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("SigCgt:"):
+            return bool(int(line.split()[1], 16) & (1 << (signal.SIGTERM - 1)))
+    return False
+
+
 @pytest.mark.parametrize("backend", ["rclpy", "dds"])
 @pytest.mark.parametrize("when", ["start-up", "running"])
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
@@ -154,7 +162,12 @@ def test_signals_stop_cleanly(tmp_path: Path, backend: str, when: str, signum: i
         command=[sys.executable, "-m", "gear_rig_sim.cli", "run"],
     )
     if when == "start-up":
-        time.sleep(0.3)  # the interpreter is up: the middleware and the kernel are still loading
+        # the moment the command has installed its SIGTERM handler (SigCgt in /proc): the
+        # middleware and the kernel are still loading then (a signal before the interpreter
+        # runs any code of ours kills any Python program)
+        deadline = time.monotonic() + 30.0
+        while not _catches_sigterm(proc.pid) and time.monotonic() < deadline:
+            time.sleep(0.005)
     else:
         deadline = time.monotonic() + 60.0
         while "running on" not in log.read_text(errors="replace") and time.monotonic() < deadline:
@@ -166,6 +179,8 @@ def test_signals_stop_cleanly(tmp_path: Path, backend: str, when: str, signum: i
     stray = [line for line in text.splitlines() if not LOG_LINE.match(line)]
     assert not stray, text
     assert "rig stopped" in text or when == "start-up"
+    if when == "start-up":
+        assert "]: t = " not in text  # stopped before its first status line
     if record.exists() or when == "running":
         data = load(record)
         assert data.complete

@@ -22,6 +22,10 @@ from gear_rig_sim.params import Parameters
 
 Callback = Callable[[Any], None]
 
+#: How long shutting a transport down waits for reliable readers to acknowledge what was
+#: published last (the rig's final block), s in all.
+FLUSH_TIMEOUT = 1.0
+
 #: Parameters rcl gives every node by itself: a params file may set them for the rig's node.
 RCL_NODE_PARAMETERS = ("use_sim_time", "start_type_description_service")
 
@@ -154,6 +158,7 @@ __all__ = [
     "BACKENDS",
     "BACKEND_CHOICES",
     "Callback",
+    "FLUSH_TIMEOUT",
     "Logger",
     "RCL_NODE_PARAMETERS",
     "ParameterHandler",

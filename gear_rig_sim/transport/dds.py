@@ -45,7 +45,7 @@ from cyclonedds.util import duration
 from gear_rig_sim.errors import ConfigError, TransportError
 from gear_rig_sim.messages import NODE_NAME, TYPESTORE, QosProfile, TopicSpec, from_fields, type_hash
 from gear_rig_sim.params import Parameters, check_names
-from gear_rig_sim.transport.base import RCL_NODE_PARAMETERS, Callback, ParameterHandler, resolve_topic
+from gear_rig_sim.transport.base import FLUSH_TIMEOUT, RCL_NODE_PARAMETERS, Callback, ParameterHandler, resolve_topic
 from gear_rig_sim.transport.discovery import cyclone_config, domain_id
 from gear_rig_sim.transport.ros_args import params_file_values, parse_ros_args
 from gear_rig_sim.transport.timers import SteadyTimer, TimerSchedule
@@ -359,6 +359,13 @@ class DdsPublisherHandle:
         self._logger = logger
         self.failures = 0  #: writes the middleware refused (logged)
 
+    def wait_for_acks(self, timeout: float) -> bool:
+        """Wait up to ``timeout`` s until every reliable reader has acknowledged the writes."""
+        try:
+            return bool(self._writer.wait_for_acks(duration(seconds=timeout)))
+        except DDSException:
+            return False
+
     def publish(self, msg: Any) -> None:
         """Serialize and write one message (what ``DataWriter.write`` does, minus its slow
         per-element serializer for long arrays)."""
@@ -573,11 +580,17 @@ class DdsTransport:
         return self._stop.is_set()
 
     def shutdown(self) -> None:
-        """Delete the participant (and with it every endpoint); harmless to repeat."""
+        """Wait (at most :data:`FLUSH_TIMEOUT` s) until reliable readers have acknowledged what
+        was published, then delete the participant (and with it every endpoint); harmless to
+        repeat."""
         if self._closed:
             return
         self._closed = True
         self._stop.set()
+        deadline = time.monotonic() + FLUSH_TIMEOUT
+        for handle in self._publishers:
+            left = max(deadline - time.monotonic(), 0.0)
+            handle.wait_for_acks(left)
         self._timers.clear()
         self._subscriptions.clear()
         self._publishers.clear()

@@ -27,6 +27,7 @@ from __future__ import annotations
 import os
 import tempfile
 import threading
+import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from typing import Any
@@ -34,6 +35,7 @@ from typing import Any
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.context import Context
+from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException, ROSInterruptException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -45,7 +47,7 @@ from rclpy.signals import SignalHandlerOptions
 from gear_rig_sim.errors import ConfigError, TransportError
 from gear_rig_sim.messages import NODE_NAME, TYPESTORE, QosProfile, TopicSpec
 from gear_rig_sim.params import SCHEMA, Parameters, check_names, default_params, from_flat
-from gear_rig_sim.transport.base import RCL_NODE_PARAMETERS, Callback, ParameterHandler
+from gear_rig_sim.transport.base import FLUSH_TIMEOUT, RCL_NODE_PARAMETERS, Callback, ParameterHandler
 from gear_rig_sim.transport.timers import SteadyTimer, TimerSchedule
 
 
@@ -190,6 +192,7 @@ class RclpyTransport:
         self._wake = threading.Event()
         self._closed = False
         self._executor_error: BaseException | None = None
+        self._publishers: list[RosPublisher] = []
 
     @property
     def node(self) -> GearRigNode:
@@ -221,6 +224,7 @@ class RclpyTransport:
     def create_publisher(self, topic: TopicSpec) -> RclpyPublisher:
         """A publisher with the topic's QoS."""
         publisher = self._node.create_publisher(message_class(topic.msgtype), topic.name, ros_qos(topic.qos))
+        self._publishers.append(publisher)
         return RclpyPublisher(publisher, topic.msgtype)
 
     def create_subscription(self, topic: TopicSpec, callback: Callback) -> None:
@@ -278,12 +282,17 @@ class RclpyTransport:
         self._wake.set()
 
     def shutdown(self) -> None:
-        """Destroy the node and shut the context down; harmless to repeat."""
+        """Wait (at most :data:`FLUSH_TIMEOUT` s) until reliable readers have acknowledged what
+        was published, then destroy the node and shut the context down; harmless to repeat."""
         if self._closed:
             return
         self._closed = True
         self._stop.set()
         self._timers.clear()
+        deadline = time.monotonic() + FLUSH_TIMEOUT
+        for publisher in self._publishers:
+            left = max(deadline - time.monotonic(), 0.0)
+            publisher.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
         self._executor.shutdown()
         self._node.destroy_node()
         self._context.try_shutdown()
