@@ -53,8 +53,8 @@ setup(
     zip_safe=True,
     entry_points={
         "console_scripts": [
-            "gear-rig-sim = gear_rig_sim.cli:main",
-            "gear_rig_node = gear_rig_sim.node:main",
+            "gear-rig-sim = gear_rig_sim.cli.main:main",
+            "gear_rig_node = gear_rig_sim.cli.run:node_main",
         ],
     },
 )

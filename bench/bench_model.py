@@ -5,7 +5,7 @@
 For each model at the default dt = 1e-6 s: ns per Newmark step (best of N repeats of S
 simulated seconds, steady running after a 0.05 s warm-up) and the real-time factor; then the
 JIT start-up in fresh processes (cold: empty numba cache; warm: the cache just written); then
-the slow NumPy reference of the same step (gear_rig_sim.reference) as the in-run baseline.
+the slow NumPy reference of the same step (gear_rig_sim.paper.reference) as the in-run baseline.
 """
 
 from __future__ import annotations
@@ -19,15 +19,15 @@ import time
 
 import numpy as np
 
-from gear_rig_sim.params import default_params
-from gear_rig_sim.reference import ReferenceModel, reference_initial, reference_step
-from gear_rig_sim.simulator import Simulator
+from gear_rig_sim.model.params import default_params
+from gear_rig_sim.paper.reference import ReferenceModel, reference_initial, reference_step
+from gear_rig_sim.model.simulator import Simulator
 
 STARTUP = """
 import time
 t0 = time.perf_counter()
-from gear_rig_sim.params import default_params
-from gear_rig_sim.simulator import Simulator
+from gear_rig_sim.model.params import default_params
+from gear_rig_sim.model.simulator import Simulator
 sim = Simulator(default_params())
 sim.advance(10)
 print(time.perf_counter() - t0)

@@ -38,7 +38,7 @@ sys.path[:0] = [str(ROOT), str(ROOT / "test")]
 import conftest  # noqa: E402,F401  (this process: LOCALHOST discovery, a domain of its own)
 from rig_helpers import HAVE_RCLPY, make_client, start_rig, stop_rig, unique_domain  # noqa: E402
 
-from gear_rig_sim.signals import INDEX  # noqa: E402
+from gear_rig_sim.model.signals import INDEX  # noqa: E402
 
 TICK = 0.01  # s, the default rig.tick_rate of 100 Hz
 

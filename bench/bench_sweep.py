@@ -38,17 +38,17 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from gear_rig_sim.sweep import run_sweep
+from gear_rig_sim.sweeps.sweep import run_sweep
 
 WORKERS = 2
 
 _COSTS = """
 import json, sys, tempfile, time
 t0 = time.perf_counter()
-from gear_rig_sim.params import default_params
-from gear_rig_sim.recorder import record_simulation
-from gear_rig_sim.simulator import Simulator, samples_in
-from gear_rig_sim.sweep import warm_up
+from gear_rig_sim.model.params import default_params
+from gear_rig_sim.recording.recorder import record_simulation
+from gear_rig_sim.model.simulator import Simulator, samples_in
+from gear_rig_sim.sweeps.runs import warm_up
 t1 = time.perf_counter()
 warm = warm_up()
 seconds = float(sys.argv[1])
@@ -160,7 +160,7 @@ def main() -> None:
     import dask
     from distributed import Client, LocalCluster
 
-    from gear_rig_sim.dask_executor import LOOPBACK
+    from gear_rig_sim.sweeps.dask_executor import LOOPBACK
 
     print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}; {WORKERS} workers, 1 thread each")
     cold, warm = worker_costs(args.seconds, cold=True), worker_costs(args.seconds, cold=False)

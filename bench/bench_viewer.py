@@ -5,7 +5,7 @@ Usage: ``python bench/bench_viewer.py [--duration S] [--block N] [--display-rate
 
 1. Batch run: the run of ``gear-rig-sim simulate`` (``Simulator.run(duration, on_block=...)``,
    in the simulator's own chunks unless ``--block`` is given) with and without a
-   :class:`~gear_rig_sim.viewer.RerunSink` saving to a temporary ``.rrd`` (sink creation and
+   :class:`~gear_rig_sim.viewer.sink.RerunSink` saving to a temporary ``.rrd`` (sink creation and
    close included), alternated ``--repeat`` times; the ratio of the best times (and of the
    medians) is the overhead. Target: under 1.20 at the default display rate.
 2. Sink alone: pre-computed blocks pushed through the sink, in samples/s, and its CPU time
@@ -28,9 +28,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from gear_rig_sim.params import default_params  # noqa: E402
-from gear_rig_sim.simulator import Simulator  # noqa: E402
-from gear_rig_sim.viewer import DEFAULT_DISPLAY_RATE, DEFAULT_FRAME_RATE, RerunSink  # noqa: E402
+from gear_rig_sim.model.params import default_params  # noqa: E402
+from gear_rig_sim.model.simulator import Simulator  # noqa: E402
+from gear_rig_sim.viewer.sink import DEFAULT_DISPLAY_RATE, DEFAULT_FRAME_RATE, RerunSink  # noqa: E402
 
 
 def _blocks(total: int, block: int) -> list[int]:

@@ -57,12 +57,12 @@ gear_rig:
     backlash:
       enabled: false               # true: no tensile mesh force, back-flank contact
       width: 1.0e-4                # m, along the line of action
-    tooth:                         # potential energy mesh stiffness (gear_rig_sim.tooth_stiffness)
+    tooth:                         # potential energy mesh stiffness (gear_rig_sim.model.tooth_stiffness)
       face_width: 0.01             # m (not in the paper)
       youngs_modulus: 2.1e+11      # Pa (paper section 4, case 2)
       poisson_ratio: 0.3
       rim_ratio: 2.0               # root radius / bore radius (Sainsot's h_f)
-    profile:                       # drive-torque profile (gear_rig_sim.profiles)
+    profile:                       # drive-torque profile (gear_rig_sim.model.profiles)
       type: none                   # none | step | ramp
       start: 0.0                   # s, when the step or ramp begins
       duration: 0.1                # s, length of the ramp

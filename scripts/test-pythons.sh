@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Before a release: a fresh clone of HEAD set up and tested under each promised Python (3.11,
 # 3.12, 3.13: setup.py python_requires), one line per version. Not part of CI (minutes per
-# version). Interpreters are found as python3.X on PATH (pyenv shims included).
+# version). Interpreters: python3.X on PATH, else pyenv's installed versions (whose shims only
+# run a version that is activated).
 #   bash scripts/test-pythons.sh            # every promised version found here
 #   bash scripts/test-pythons.sh 3.12       # just these
 set -uo pipefail
@@ -11,9 +12,23 @@ VERSIONS=("$@")
 WORK="$(mktemp -d "${TMPDIR:-/tmp}/gear_rig_pythons.XXXXXX")"
 echo "gear_rig_sim: testing $(git -C "$ROOT" rev-parse --short HEAD) under Python ${VERSIONS[*]}; logs in $WORK"
 status=0
+find_python() {  # $1 = 3.X -> a working interpreter's path, or nothing
+  local v="$1" candidate root
+  if command -v "python$v" >/dev/null 2>&1 && "python$v" -c '' >/dev/null 2>&1; then
+    command -v "python$v"
+    return
+  fi
+  root="$(pyenv root 2>/dev/null || echo "$HOME/.pyenv")"
+  for candidate in "$root"/versions/"$v".*/bin/"python$v"; do
+    if [ -x "$candidate" ] && "$candidate" -c '' >/dev/null 2>&1; then
+      echo "$candidate"
+      return
+    fi
+  done
+}
 for v in "${VERSIONS[@]}"; do
-  py="python$v"
-  if ! full="$("$py" -c 'import platform; print(platform.python_version())' 2>/dev/null)"; then
+  py="$(find_python "$v")"
+  if [ -z "$py" ] || ! full="$("$py" -c 'import platform; print(platform.python_version())' 2>/dev/null)"; then
     echo "python $v: not found on this machine"
     status=1
     continue

@@ -25,10 +25,10 @@ from typing import Any
 
 import numpy as np
 
-from gear_rig_sim import messages as m
-from gear_rig_sim.messages import TOPICS, TYPESTORE, TopicSpec
-from gear_rig_sim.transport.base import rclpy_available
-from gear_rig_sim.transport.discovery import localhost_env
+from gear_rig_sim.ros import messages as m
+from gear_rig_sim.ros.messages import TOPICS, TYPESTORE, TopicSpec
+from gear_rig_sim.ros.transport.base import rclpy_available
+from gear_rig_sim.ros.transport.discovery import localhost_env
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -51,9 +51,9 @@ def rig_env(domain: int) -> dict[str, str]:
 def start_rig(
     domain: int, args: Sequence[str], log: Path, backend: str = "dds", command: Sequence[str] | None = None
 ) -> subprocess.Popen[bytes]:
-    """``python -m gear_rig_sim.node --backend BACKEND ARGS`` in its own process group."""
+    """``python -m gear_rig_sim.cli.run --backend BACKEND ARGS`` in its own process group."""
     handle = log.open("wb")
-    argv = list(command) if command is not None else [sys.executable, "-m", "gear_rig_sim.node"]
+    argv = list(command) if command is not None else [sys.executable, "-m", "gear_rig_sim.cli.run"]
     return subprocess.Popen(
         [*argv, "--backend", backend, *args],
         cwd=ROOT, env=rig_env(domain), stdout=handle, stderr=subprocess.STDOUT,
@@ -144,7 +144,7 @@ class DdsClient(_Recording):
     kind = "dds"
 
     def __init__(self, domain: int, rig: str = m.NODE_NAME) -> None:
-        from gear_rig_sim.transport.dds import DdsTransport
+        from gear_rig_sim.ros.transport.dds import DdsTransport
 
         super().__init__()
         self.transport = DdsTransport("gear_rig_test_client", ros_domain_id=domain)
@@ -173,7 +173,7 @@ class DdsClient(_Recording):
         from cyclonedds.sub import DataReader
         from cyclonedds.topic import Topic
 
-        from gear_rig_sim.transport import dds
+        from gear_rig_sim.ros.transport import dds
 
         participant = self.transport.participant
         topic = Topic(participant, dds.DISCOVERY_TOPIC, dds.ParticipantEntitiesInfo)
@@ -217,7 +217,7 @@ class RclpyClient(_Recording):
         from rclpy.node import Node
         from rclpy.signals import SignalHandlerOptions
 
-        from gear_rig_sim.transport.rclpy_backend import message_class, ros_qos
+        from gear_rig_sim.ros.transport.rclpy_backend import message_class, ros_qos
 
         super().__init__()
         self.empty = 0  #: empty samples Fast DDS delivered (counted, not decoded)

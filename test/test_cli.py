@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gear_rig_sim.params import default_params
-from gear_rig_sim.signals import CHANNELS
-from gear_rig_sim.simulator import Simulator
+from gear_rig_sim.model.params import default_params
+from gear_rig_sim.model.signals import CHANNELS
+from gear_rig_sim.model.simulator import Simulator
 
 
 def cli(*args: str) -> subprocess.CompletedProcess[str]:
@@ -100,7 +100,7 @@ def test_diverging_run_exits_1(tmp_path: Path) -> None:
 
 
 def test_simulate_mcap_reads_back(tmp_path: Path) -> None:
-    from gear_rig_sim import dataset
+    from gear_rig_sim.recording import dataset
 
     out = tmp_path / "run.mcap"
     done = cli("simulate", "--duration", "0.01", "--model", "previous", "--label", "case=demo", "--out", str(out))
@@ -115,9 +115,10 @@ def test_simulate_mcap_reads_back(tmp_path: Path) -> None:
 
 def test_rig_options_are_one_set() -> None:
     """``gear-rig-sim run`` and ``gear_rig_node`` share their options and the backend names."""
-    from gear_rig_sim.cli import BACKENDS, build_parser
-    from gear_rig_sim.node import build_parser as node_parser
-    from gear_rig_sim.transport.base import BACKEND_CHOICES
+    from gear_rig_sim.cli.main import build_parser
+    from gear_rig_sim.cli.run import BACKENDS
+    from gear_rig_sim.cli.run import build_node_parser as node_parser
+    from gear_rig_sim.ros.transport.base import BACKEND_CHOICES
 
     assert tuple(BACKENDS) == tuple(BACKEND_CHOICES)
     run = build_parser().parse_args(["run", "--duration", "2", "--set", "a=1"])

@@ -8,10 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gear_rig_sim.dataset import load
-from gear_rig_sim.params import load_params
-from gear_rig_sim.simulator import Simulator
-from gear_rig_sim.sweep import load_scenario, run_one
+from gear_rig_sim.recording.dataset import load
+from gear_rig_sim.model.params import load_params
+from gear_rig_sim.model.simulator import Simulator
+from gear_rig_sim.sweeps.runs import run_one
+from gear_rig_sim.sweeps.sweep import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "config" / "scenarios"
 

@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 
 from gear_rig_sim.errors import ConfigError
-from gear_rig_sim.faults import unbalance_response
-from gear_rig_sim.mesh import mesh_cycle, mesh_phase
-from gear_rig_sim.params import load_params
-from gear_rig_sim.reference import ReferenceModel, reference_trajectory
-from gear_rig_sim.signals import CHANNELS
-from gear_rig_sim.simulator import SampleBlock, Simulator
+from gear_rig_sim.model.faults import unbalance_response
+from gear_rig_sim.model.mesh import mesh_cycle, mesh_phase
+from gear_rig_sim.model.params import load_params
+from gear_rig_sim.paper.reference import ReferenceModel, reference_trajectory
+from gear_rig_sim.model.signals import CHANNELS
+from gear_rig_sim.model.simulator import SampleBlock, Simulator
 
 #: SHA-256 of the 22 contract channels of 0.02 s runs of the model before issue 7 (commit
 #: ba0f5cd, x86-64): with every fault off, the output must stay identical bit for bit.

@@ -1,4 +1,4 @@
-"""Tests of the gear-pair drawing geometry (gear_rig_sim.gear_profile)."""
+"""Tests of the gear-pair drawing geometry (gear_rig_sim.viewer.gear_profile)."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from matplotlib.path import Path
 
-from gear_rig_sim import gear_profile as gp
-from gear_rig_sim.params import default_params, nominal_contact_ratio
+from gear_rig_sim.viewer import gear_profile as gp
+from gear_rig_sim.model.params import default_params, nominal_contact_ratio
 
 
 @pytest.fixture(scope="module")

@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from gear_rig_sim.geometry import NEW, PREVIOUS, TORSIONAL, contact_ratio, mesh_geometry, path_of_addenda
-from gear_rig_sim.mesh import crossing_fraction, mesh_phase, mesh_stiffness
-from gear_rig_sim.params import default_params
-from gear_rig_sim.reference import ReferenceModel
+from gear_rig_sim.model.geometry import NEW, PREVIOUS, TORSIONAL, contact_ratio, mesh_geometry, path_of_addenda
+from gear_rig_sim.model.mesh import crossing_fraction, mesh_phase, mesh_stiffness
+from gear_rig_sim.model.params import default_params
+from gear_rig_sim.paper.reference import ReferenceModel
 
 P = default_params()
 R1, R2, D = P.pinion.base_radius, P.gear.base_radius, P.mesh.center_distance

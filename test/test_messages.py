@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from gear_rig_sim import messages as m
-from gear_rig_sim.signals import CHANNELS, INDEX, N_CHANNELS
+from gear_rig_sim.ros import messages as m
+from gear_rig_sim.model.signals import CHANNELS, INDEX, N_CHANNELS
 
 
 def _block(n: int = 7, t0: float = 0.25, period: float = 2e-5) -> np.ndarray:

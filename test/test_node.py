@@ -18,11 +18,12 @@ from typing import Any
 import numpy as np
 import pytest
 
-from gear_rig_sim import messages as m
-from gear_rig_sim.messages import TopicSpec
-from gear_rig_sim.node import MAX_CATCHUP_TICKS, Rig, build_parser
-from gear_rig_sim.params import Parameters, load_params
-from gear_rig_sim.signals import INDEX
+from gear_rig_sim.ros import messages as m
+from gear_rig_sim.ros.messages import TopicSpec
+from gear_rig_sim.cli.run import build_node_parser as build_parser
+from gear_rig_sim.ros.rig import MAX_CATCHUP_TICKS, Rig
+from gear_rig_sim.model.params import Parameters, load_params
+from gear_rig_sim.model.signals import INDEX
 
 RATE = 50_000.0
 STEADY_20 = 20.0 / (0.1 + 0.1 * (0.0188 / 0.0282) ** 2)  # 138.46 rad/s
@@ -279,8 +280,10 @@ def session(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFac
     20 N m command; then SIGTERM."""
     rig_side, client_side = request.param
     domain = unique_domain()
-    log = tmp_path_factory.mktemp("rig") / "rig.log"
-    proc = start_rig(domain, ["--set", "initial.state=steady", "--duration", "40"], log, backend=rig_side)
+    folder = tmp_path_factory.mktemp("rig")
+    log, record = folder / "rig.log", folder / "rig.mcap"
+    proc = start_rig(domain, ["--set", "initial.state=steady", "--duration", "40", "--record", str(record)], log,
+                     backend=rig_side)
     client = make_client(client_side, domain)
     try:
         started = client.wait_for(lambda r: len(r.clock) >= 5 and len(r.signals) >= 5, 90.0)
@@ -304,12 +307,67 @@ def session(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFac
             received = client.received
         return {
             "received": received, "events": events, "status": status, "before_stop": before_stop, "log": log,
-            "graph": graph, "pairing": request.param,
+            "graph": graph, "pairing": request.param, "record": record,
         }
     finally:
         client.close()
         if proc.poll() is None:
             stop_rig(proc, 2.0)
+
+
+def _recorded(path: Path) -> dict[str, list[Any]]:
+    from rosbags.highlevel import AnyReader
+
+    out: dict[str, list[Any]] = {}
+    with AnyReader([path], default_typestore=m.TYPESTORE) as reader:
+        for connection, _, raw in reader.messages():
+            out.setdefault(connection.topic, []).append(reader.deserialize(raw, connection.msgtype))
+    return out
+
+
+def _tail_match(received: list[Any], recorded: list[Any], key: Any) -> list[Any]:
+    """The recorded messages from the first one the client received on (it joined late)."""
+    first = key(received[0])
+    starts = [i for i, msg in enumerate(recorded) if key(msg) == first]
+    assert starts, "the client's first message is not in the recording"
+    return recorded[starts[0]:]
+
+
+def test_the_live_recording_holds_what_the_client_received(session: dict[str, Any]) -> None:
+    """Message for message, from one second after the client's first message (while a
+    reliable reader is being matched, what reaches it first is up to the middleware) to the
+    end: ~/signals blocks bit for bit, joint states, /diagnostics, /clock."""
+    recorded = _recorded(session["record"])
+    got = session["received"]
+    settled = got.signals[0][0] + 1.0
+
+    def after(items: list[tuple[float, Any]]) -> list[Any]:
+        return [value for wall, value in items if wall > settled]
+
+    mine = after(got.signals)
+    signals = [m.signals_block(msg)[1] for msg in recorded["/gear_rig/signals"]]
+    tail = _tail_match(mine, signals, lambda block: float(block[0, 0]))
+    assert len(tail) == len(mine) > 500
+    for a, b in zip(mine, tail):
+        np.testing.assert_array_equal(a, b)
+    # the per-quantity topics, /clock and /diagnostics keep 10 messages (reliable, keep last):
+    # a reader that falls behind may miss some, so what it got must be an ordered subsequence
+    # of the recording, equal message for message, and nearly all of it
+    recorded_states = [list(js.position) + list(js.effort) for js in recorded["/gear_rig/joint_states"]]
+    _assert_subsequence([list(js.position) + list(js.effort) for js in after(got.joint_states)], recorded_states)
+    diagnostics = [m.diagnostic_values(msg) for msg in recorded["/diagnostics"]]
+    assert all(d.get("backend") == session["pairing"][0] for d in diagnostics)  # the live rig's own, none invented
+    _assert_subsequence(after(got.diagnostics), diagnostics)
+    _assert_subsequence(after(got.clock), [m.time_to_seconds(msg.clock) for msg in recorded["/clock"]])
+
+
+def _assert_subsequence(received: list[Any], recorded: list[Any]) -> None:
+    """``received`` is ``recorded`` from its first element on, less at most 5 % (in order)."""
+    assert received, "nothing received"
+    start = recorded.index(received[0])
+    it = iter(recorded[start:])
+    assert all(any(item == candidate for candidate in it) for item in received), "not an ordered subsequence"
+    assert len(received) >= 0.95 * (len(recorded) - start), (len(received), len(recorded) - start)
 
 
 def test_the_client_sees_the_rig_node_with_every_topic(session: dict[str, Any]) -> None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 from test_node import _rig
 
-from gear_rig_sim import messages as m
+from gear_rig_sim.ros import messages as m
 
 
 def test_rig_follows_a_ramp_and_a_command_ends_it() -> None:

@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 from gear_rig_sim.errors import ConfigError
-from gear_rig_sim.params import (
+from gear_rig_sim.model.params import (
     PAPER_TABLE_1,
     SCHEMA,
     default_params,

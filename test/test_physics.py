@@ -9,9 +9,9 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from gear_rig_sim.params import default_params
-from gear_rig_sim.reference import ReferenceModel
-from gear_rig_sim.simulator import SampleBlock, Simulator, steady_speed
+from gear_rig_sim.model.params import default_params
+from gear_rig_sim.paper.reference import ReferenceModel
+from gear_rig_sim.model.simulator import SampleBlock, Simulator, steady_speed
 
 P = default_params()
 R1, R2 = P.pinion.base_radius, P.gear.base_radius

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from gear_rig_sim.errors import ConfigError
-from gear_rig_sim.params import load_params
-from gear_rig_sim.profiles import TorqueProfile
-from gear_rig_sim.simulator import Simulator, steady_speed
+from gear_rig_sim.model.params import load_params
+from gear_rig_sim.model.profiles import TorqueProfile
+from gear_rig_sim.model.simulator import Simulator, steady_speed
 
 STEADY = {"initial.state": "steady", "load.drive_torque": 20.0}
 

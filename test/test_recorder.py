@@ -19,9 +19,11 @@ from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
 
-from gear_rig_sim import __version__, dataset
+from gear_rig_sim import __version__
+
+from gear_rig_sim.recording import dataset
 from gear_rig_sim.errors import DatasetError, RecorderError
-from gear_rig_sim.messages import (
+from gear_rig_sim.ros.messages import (
     TOPICS,
     TYPESTORE,
     clock_msg,
@@ -31,16 +33,16 @@ from gear_rig_sim.messages import (
     joint_state_msg,
     signals_msg,
 )
-from gear_rig_sim.params import load_params
-from gear_rig_sim.recorder import (
+from gear_rig_sim.model.params import load_params
+from gear_rig_sim.recording.recorder import (
     METADATA_NAME,
     NS_PER_S,
     Recorder,
     record_simulation,
     resolve_topic,
 )
-from gear_rig_sim.signals import CHANNELS
-from gear_rig_sim.simulator import Simulator
+from gear_rig_sim.model.signals import CHANNELS
+from gear_rig_sim.model.simulator import Simulator
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "config" / "gear_rig.yaml"
@@ -243,8 +245,8 @@ def test_record_simulation_topics_times_metadata_and_samples(tmp_path: Path) -> 
 _RECORD_SCRIPT = textwrap.dedent(
     """
     import sys
-    from gear_rig_sim.params import load_params
-    from gear_rig_sim.recorder import record_simulation
+    from gear_rig_sim.model.params import load_params
+    from gear_rig_sim.recording.recorder import record_simulation
     params = load_params(None, {"output.sample_rate": 5000.0, "rig.tick_rate": 100.0})
     result = record_simulation(params, sys.argv[1], 120.0)
     print("interrupted" if result.interrupted else "finished", result.samples, flush=True)

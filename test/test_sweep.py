@@ -14,13 +14,11 @@ from pathlib import Path
 
 import pytest
 
-from gear_rig_sim import dataset
+from gear_rig_sim.recording import dataset
 from gear_rig_sim.errors import ConfigError
-from gear_rig_sim.params import load_params
-from gear_rig_sim.sweep import (
-    DONE,
-    FAILED,
-    INTERRUPTED,
+from gear_rig_sim.model.params import load_params
+from gear_rig_sim.sweeps.runs import DONE, FAILED, INTERRUPTED
+from gear_rig_sim.sweeps.sweep import (
     MANIFEST_CSV,
     MANIFEST_JSON,
     load_scenario,
@@ -119,7 +117,7 @@ def test_a_bad_override_fails_that_run_only(tmp_path: Path) -> None:
 _SWEEP_SCRIPT = textwrap.dedent(
     """
     import sys
-    from gear_rig_sim.sweep import run_sweep
+    from gear_rig_sim.sweeps.sweep import run_sweep
     try:
         run_sweep(sys.argv[1], sys.argv[2], workers=1, progress=None)
     except KeyboardInterrupt:

@@ -25,12 +25,13 @@ fsspec = pytest.importorskip("fsspec")
 
 import dask
 
-from gear_rig_sim import dataset
-from gear_rig_sim.cli import main
-from gear_rig_sim.dask_executor import LOOPBACK, WARM_UP_PLUGIN, DaskExecutor
+from gear_rig_sim.recording import dataset
+from gear_rig_sim.cli.main import main
+from gear_rig_sim.sweeps.dask_executor import LOOPBACK, WARM_UP_PLUGIN, DaskExecutor
 from gear_rig_sim.errors import ConfigError
-from gear_rig_sim.storage import PARTIAL_GLOB
-from gear_rig_sim.sweep import DONE, FAILED, MANIFEST_JSON, read_manifest, run_sweep
+from gear_rig_sim.sweeps.storage import PARTIAL_GLOB
+from gear_rig_sim.sweeps.runs import DONE, FAILED
+from gear_rig_sim.sweeps.sweep import MANIFEST_JSON, read_manifest, run_sweep
 
 TIMING = {"wall_time"}
 
@@ -146,7 +147,7 @@ def test_a_worker_killed_mid_run_is_retried_without_partial_files(tmp_path: Path
 _CLIENT_SCRIPT = textwrap.dedent(
     """
     import sys
-    from gear_rig_sim.sweep import run_sweep
+    from gear_rig_sim.sweeps.sweep import run_sweep
     if __name__ == "__main__":
         run_sweep(sys.argv[1], sys.argv[2], workers=2, executor="dask", progress=None)
     """

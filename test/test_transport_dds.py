@@ -18,12 +18,12 @@ from cyclonedds.builtin import BuiltinDataReader, BuiltinTopicDcpsParticipant, B
 from cyclonedds.domain import DomainParticipant
 from cyclonedds.qos import Policy
 
-from gear_rig_sim import messages as m
-from gear_rig_sim.messages import TOPICS, TYPESTORE, TopicSpec
-from gear_rig_sim.signals import N_CHANNELS
-from gear_rig_sim.transport import dds
-from gear_rig_sim.transport.base import resolve_backend, resolve_topic
-from gear_rig_sim.transport.discovery import (
+from gear_rig_sim.ros import messages as m
+from gear_rig_sim.ros.messages import TOPICS, TYPESTORE, TopicSpec
+from gear_rig_sim.model.signals import N_CHANNELS
+from gear_rig_sim.ros.transport import dds
+from gear_rig_sim.ros.transport.base import resolve_backend, resolve_topic
+from gear_rig_sim.ros.transport.discovery import (
     cyclone_config,
     discovery_config,
     discovery_range,

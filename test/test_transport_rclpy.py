@@ -71,7 +71,7 @@ def test_namespace_and_start_overrides(rig: Any) -> None:
 
 
 def test_list_and_describe(rig: Any) -> None:
-    from gear_rig_sim.params import SCHEMA
+    from gear_rig_sim.model.params import SCHEMA
 
     _, client, params, _ = rig
     listed = client.call(params.list_parameters()).result.names
@@ -153,7 +153,7 @@ def _catches_sigterm(pid: int) -> bool:
 @pytest.mark.parametrize("when", ["start-up", "running"])
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_signals_stop_cleanly(tmp_path: Path, backend: str, when: str, signum: int) -> None:
-    from gear_rig_sim.dataset import load
+    from gear_rig_sim.recording.dataset import load
 
     record = tmp_path / "run.mcap"
     log = tmp_path / "rig.log"
@@ -208,7 +208,7 @@ def test_rclpy_side_type_checks_against_rclpy_sources(tmp_path: Path) -> None:
         encoding="utf-8",
     )
     result = subprocess.run(
-        [sys.executable, "-m", "mypy", "--config-file", str(ini), "gear_rig_sim/transport/rclpy_backend.py", str(bad)],
+        [sys.executable, "-m", "mypy", "--config-file", str(ini), "gear_rig_sim/ros/transport/rclpy_backend.py", str(bad)],
         cwd=ROOT, capture_output=True, text=True, timeout=300, check=False,
     )
     lines = [line for line in result.stdout.splitlines() if ": error:" in line]

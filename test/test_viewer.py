@@ -9,10 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gear_rig_sim import viewer
-from gear_rig_sim.params import default_params
-from gear_rig_sim.signals import INDEX
-from gear_rig_sim.simulator import SampleBlock, Simulator
+from gear_rig_sim.viewer import sink as viewer
+from gear_rig_sim.model.params import default_params
+from gear_rig_sim.model.signals import INDEX
+from gear_rig_sim.model.simulator import SampleBlock, Simulator
 
 rerun = pytest.importorskip("rerun")
 from rerun.chunk import RrdReader  # noqa: E402
@@ -267,7 +267,7 @@ def test_sender_errors_reach_the_caller_and_flush_waits(tmp_path: Path, run) -> 
 
 
 def test_simulate_command_saves_a_recording(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    from gear_rig_sim import cli
+    from gear_rig_sim.cli import main as cli
 
     rrd = tmp_path / "run.rrd"
     assert cli.main(["simulate", "--duration", "0.05", "--out", str(tmp_path / "run.npz"), "--rerun", f"save:{rrd}"]) == 0
@@ -284,7 +284,7 @@ def test_spawn_reuses_a_viewer_already_listening_on_loopback(monkeypatch: pytest
     import socket
     import subprocess
 
-    from gear_rig_sim import viewer
+    from gear_rig_sim.viewer import sink as viewer
 
     started: list[list[str]] = []
     monkeypatch.setattr(subprocess, "Popen", lambda args, **kw: started.append(list(args)))

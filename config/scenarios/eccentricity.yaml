@@ -1,5 +1,5 @@
 # Eccentricity / run-out (the paper's eps1, eps2 of eq. 1): a 1x shaft-order component whose
-# amplitude docs/faults.md derives (gear_rig_sim.faults.unbalance_response).
+# amplitude docs/faults.md derives (gear_rig_sim.model.faults.unbalance_response).
 name: eccentricity
 description: "eccentric pinion or gear, 25/50/100 um"
 base: ../gear_rig.yaml

@@ -1,4 +1,4 @@
-# Drive-torque profiles (gear_rig_sim.profiles): run-up ramps and load steps.
+# Drive-torque profiles (gear_rig_sim.model.profiles): run-up ramps and load steps.
 name: torque_profiles
 description: "torque ramps 10 -> 45 N m and steps 20 -> 45 N m, healthy and cracked pinion"
 base: ../gear_rig.yaml

@@ -1,0 +1,51 @@
+"""``gear-rig-sim reproduce``: the paper's figures 5-15 and key numbers regenerated."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+from gear_rig_sim.errors import ConfigError
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """The ``reproduce`` subcommand."""
+    rep = sub.add_parser("reproduce", help="regenerate the paper's figures 5-15 (PNG) and their key numbers")
+    rep.add_argument("--out", type=Path, required=True, help="output folder (created if missing)")
+    rep.add_argument("--dt", type=float, help="time step, s (default 1e-6; the paper's is 1e-9, which also "
+                     "reruns the numbers at 1e-6 for the convergence comparison)")
+    rep.add_argument("--quick", action="store_true", help="short runs (80 ms instead of 200 ms)")
+    rep.add_argument("--figures", help="comma-separated figure numbers (default: 5-15)")
+    rep.add_argument("--doc", type=Path, help="also rewrite the generated block of this Markdown file")
+    rep.add_argument("--quiet", action="store_true", help="no progress bar")
+    rep.set_defaults(handler=reproduce_command)
+
+
+def reproduce_command(args: argparse.Namespace) -> int:
+    """Draw the figures, print the verdicts on the paper's conclusions."""
+    from gear_rig_sim.paper import reproduce as rp
+
+    dt = rp.DEFAULT_DT if args.dt is None else args.dt
+    if not (math.isfinite(dt) and dt > 0):
+        raise ConfigError("--dt", f"must be a positive number of seconds (got {args.dt})")
+    figures: tuple[int, ...] = rp.FIGURES
+    if args.figures:
+        try:
+            figures = tuple(int(f) for f in args.figures.split(","))
+            rp.figure_functions(figures)
+        except ValueError:
+            raise ConfigError("--figures", f"{args.figures!r}: give figure numbers from 5 to 15, e.g. 5,11") from None
+    if args.doc is not None and not args.doc.is_file():
+        raise ConfigError("--doc", f"{args.doc}: no such file")
+    settings = rp.Settings.quick(dt, not args.quiet) if args.quick else rp.Settings(dt=dt, show_progress=not args.quiet)
+    result = rp.reproduce(settings, args.out, figures)
+    if args.doc is not None:
+        rp.update_document(args.doc, result)
+    for verdict in result.verdicts:
+        print(f"conclusion {verdict.number}: {'holds' if verdict.holds else 'does not hold'}: {verdict.evidence}")
+    print(f"figures and key numbers in {args.out}")
+    return 0
+
+
+__all__ = ["add_parser", "reproduce_command"]

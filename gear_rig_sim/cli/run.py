@@ -1,0 +1,229 @@
+"""``gear-rig-sim run`` and ``gear_rig_node``: the live rig's options, sinks and start-up.
+
+Both commands take the same options (``gear_rig_node`` defaults to ``--backend rclpy``, ``run``
+to ``auto``) and ``--ros-args``. SIGINT/SIGTERM are turned into a stop request as soon as the
+options are read, before the middleware and the kernel load (:mod:`gear_rig_sim.interrupts`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from gear_rig_sim.cli.options import (
+    add_config_options,
+    add_rerun_option,
+    check_output,
+    dispatch,
+    resolve_params,
+    split_ros_args,
+)
+from gear_rig_sim.errors import ConfigError
+from gear_rig_sim.interrupts import StopRequest, stop_on_signals
+from gear_rig_sim.model.params import Parameters
+
+if TYPE_CHECKING:
+    from gear_rig_sim.ros.rig import RigStats, Sink, SinkFactory
+
+#: The middleware sides (gear_rig_sim.ros.transport.base.BACKEND_CHOICES, kept here so that
+#: building the parser imports no middleware).
+BACKENDS = ("auto", "rclpy", "dds")
+
+ROS_ARGS_HELP = (
+    "ROS arguments follow --ros-args (up to a lone --), on either backend: --params-file FILE, "
+    "-p NAME:=VALUE, -r FROM:=TO, -r __ns:=/NS, -r __node:=NAME."
+)
+
+
+def add_run_options(parser: argparse.ArgumentParser, default_backend: str) -> None:
+    """Options of the live rig, shared by ``gear-rig-sim run`` and ``gear_rig_node``."""
+    parser.add_argument("--backend", choices=BACKENDS, default=default_backend,
+                        help="middleware: rclpy, Cyclone DDS with ROS 2 naming, or auto (rclpy where "
+                        "importable) (default: %(default)s)")
+    add_config_options(parser)
+    parser.add_argument("--duration", type=float, metavar="S", help="stop after S simulated seconds (default: until SIGINT/SIGTERM)")
+    parser.add_argument("--record", metavar="FILE.mcap", help="record every topic to a rosbag2-compatible MCAP file")
+    add_rerun_option(parser)
+    parser.set_defaults(handler=run_command, ros_args=[])
+    parser.epilog = ROS_ARGS_HELP
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """The ``run`` subcommand."""
+    run = sub.add_parser("run", help="the real-time rig: ROS 2 topics, optional recording and viewer")
+    add_run_options(run, default_backend="auto")
+
+
+class RosLogFormatter(logging.Formatter):
+    """rclpy's console format, ``[INFO] [1700000000.123456] [gear_rig]: text``, for the dds side."""
+
+    LEVELS = {"WARNING": "WARN", "CRITICAL": "FATAL"}
+
+    def format(self, record: logging.LogRecord) -> str:
+        level = self.LEVELS.get(record.levelname, record.levelname)
+        return f"[{level}] [{record.created:.6f}] [{record.name}]: {record.getMessage()}"
+
+
+def configure_logging() -> None:
+    """INFO and above to stderr in rclpy's format, unless the program set up logging itself."""
+    root = logging.getLogger()
+    if not root.handlers:
+        handler = logging.StreamHandler()
+        handler.setFormatter(RosLogFormatter())
+        root.addHandler(handler)
+        root.setLevel(logging.INFO)
+
+
+def run_command(args: argparse.Namespace) -> int:
+    """The live rig until SIGINT/SIGTERM or ``--duration``."""
+    stop = StopRequest()  # SIGINT/SIGTERM from here on stop the rig gracefully, even before it exists
+    with stop_on_signals(stop.set):
+        params = resolve_params(args)
+        if args.duration is not None and not (args.duration > 0 and args.duration < float("inf")):
+            raise ConfigError("--duration", f"must be a positive number of seconds (got {args.duration})")
+        if args.record:
+            check_output(Path(args.record), overwrite=False)
+        configure_logging()
+        config = str(args.config) if args.config else None
+        factory = make_sinks(args.record, args.rerun, config) if (args.record or args.rerun) else None
+        run_rig(params, backend=args.backend, duration=args.duration, ros_args=args.ros_args,
+                sink_factory=factory, stop=stop)
+    return 0
+
+
+def run_rig(
+    params: Parameters,
+    backend: str = "auto",
+    duration: float | None = None,
+    sinks: Sequence[Sink] = (),
+    ros_args: Sequence[str] | None = None,
+    transport_options: dict[str, Any] | None = None,
+    sink_factory: SinkFactory | None = None,
+    stop: StopRequest | None = None,
+) -> RigStats:
+    """Run the live rig until SIGINT/SIGTERM or ``duration`` simulated seconds.
+
+    The signal handlers are in place before anything else happens (or earlier: the caller's
+    ``stop``, whose handlers the caller installed): a signal while the middleware or the
+    kernel is still starting stops the rig as soon as it exists, with its sinks closed and
+    nothing lost.
+
+    Args:
+        params: the parameters (config file and ``--set`` already applied).
+        backend: ``auto`` (rclpy when it imports, else dds), ``rclpy`` or ``dds``.
+        duration: stop after this many simulated seconds (``None``: run until a signal).
+        sinks: recorder/viewer sinks (opened), closed when the rig stops.
+        sink_factory: makes more sinks from the final parameters (ROS parameter overrides
+            may change them), e.g. :func:`make_sinks`.
+        ros_args: ``--ros-args ...`` (params file, ``-p``, remapping, ``__ns``, ``__node``).
+        transport_options: extra keyword arguments of the transport class.
+        stop: a stop request whose signal handlers are already installed (default: install
+            them here).
+
+    Raises:
+        ConfigError: bad parameters (including ROS parameter overrides and ``--ros-args``).
+        TransportError: the middleware cannot be used.
+    """
+    if stop is None:
+        stop = StopRequest()
+        with stop_on_signals(stop.set):
+            return _run_rig(params, backend, duration, sinks, ros_args, transport_options, sink_factory, stop)
+    return _run_rig(params, backend, duration, sinks, ros_args, transport_options, sink_factory, stop)
+
+
+def _run_rig(
+    params: Parameters,
+    backend: str,
+    duration: float | None,
+    sinks: Sequence[Sink],
+    ros_args: Sequence[str] | None,
+    transport_options: dict[str, Any] | None,
+    sink_factory: SinkFactory | None,
+    stop: StopRequest,
+) -> RigStats:
+    from gear_rig_sim.ros.rig import Rig
+    from gear_rig_sim.ros.transport.base import make_transport, resolve_backend
+
+    name = resolve_backend(backend)
+    options = dict(transport_options or {})
+    options.setdefault("args", ["gear_rig_node", *(ros_args or ())])
+    options.setdefault("defaults", params)
+    transport = make_transport(name, options=options)
+    every = list(sinks)
+    try:
+        params = transport.parameters(params)
+        if sink_factory is not None:
+            every.extend(sink_factory(params, transport.resolve))
+        rig = Rig(params, transport, every)
+    except BaseException:
+        for sink in every:
+            sink.close()
+        transport.shutdown()
+        raise
+    stop.attach(rig)
+    return rig.run(duration)
+
+
+def make_sinks(record: str | None = None, rerun: str | None = None, config: str | None = None) -> SinkFactory:
+    """A sink factory for ``--record FILE.mcap`` (MCAP recorder) and ``--rerun MODE`` (viewer)."""
+
+    def build(params: Parameters, resolve: Callable[[str], str]) -> list[Sink]:
+        made: list[Any] = []  # the sinks type their blocks with their own protocols
+        try:
+            if record:
+                from gear_rig_sim.recording.recorder import BlockRecorder
+
+                recorder = BlockRecorder(record, params, config_path=config, resolve=resolve)
+                recorder.open()
+                made.append(recorder)
+            if rerun:
+                from gear_rig_sim.viewer.sink import RerunSink
+
+                made.append(RerunSink(params, rerun))
+        except BaseException:
+            for sink in made:
+                sink.close()
+            raise
+        return made
+
+    return build
+
+
+def build_node_parser(prog: str = "gear_rig_node", default_backend: str = "rclpy") -> argparse.ArgumentParser:
+    """Options of the node's command line (``gear_rig_node``, ``python -m gear_rig_sim.cli.run``):
+    those of ``gear-rig-sim run``, rclpy by default."""
+    parser = argparse.ArgumentParser(
+        prog=prog,
+        description="The real-time gear rig: the Newmark gear model paced to the wall clock, on ROS 2 topics.",
+    )
+    add_run_options(parser, default_backend)
+    return parser
+
+
+def node_main(argv: Sequence[str] | None = None) -> int:
+    """``gear_rig_node``: the rig on rclpy (``--backend dds`` for machines without ROS 2)."""
+    own, ros_args = split_ros_args(sys.argv[1:] if argv is None else argv)
+    args = build_node_parser().parse_args(own)
+    args.ros_args = ros_args
+    return dispatch(args)
+
+
+__all__ = [
+    "BACKENDS",
+    "RosLogFormatter",
+    "add_parser",
+    "add_run_options",
+    "build_node_parser",
+    "configure_logging",
+    "make_sinks",
+    "node_main",
+    "run_command",
+    "run_rig",
+]
+
+if __name__ == "__main__":
+    sys.exit(node_main())

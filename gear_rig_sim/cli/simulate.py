@@ -1,0 +1,74 @@
+"""``gear-rig-sim simulate``: one batch run as fast as the CPU allows, to CSV, NPZ or MCAP."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+from gear_rig_sim import __version__
+from gear_rig_sim.cli.options import add_config_options, add_rerun_option, check_output, resolve_params
+from gear_rig_sim.errors import ConfigError
+from gear_rig_sim.model.params import MODELS
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """The ``simulate`` subcommand (DESIGN.md contract)."""
+    sim = sub.add_parser("simulate", help="batch run as fast as the CPU allows, to CSV, NPZ or MCAP")
+    sim.add_argument("--model", choices=MODELS, help="model (default: the config's, 'new')")
+    sim.add_argument("--duration", type=float, required=True, help="simulated time, s")
+    sim.add_argument("--dt", type=float, help="time step, s (integrator.dt)")
+    sim.add_argument("--sample-rate", type=float, help="output sample rate, Hz (output.sample_rate)")
+    add_config_options(sim)
+    sim.add_argument("--out", type=Path, required=True, help="output file: .csv, .npz or .mcap")
+    sim.add_argument("--overwrite", action="store_true", help="replace an existing .csv/.npz (MCAP files are never overwritten)")
+    sim.add_argument("--label", action="append", default=[], metavar="KEY=VALUE", help="a label stored in the MCAP metadata (repeatable)")
+    add_rerun_option(sim)
+    sim.add_argument("--quiet", action="store_true", help="no progress bar")
+    sim.set_defaults(handler=simulate)
+
+
+def simulate(args: argparse.Namespace) -> int:
+    """Run the model for ``--duration`` s and write ``--out``."""
+    params = resolve_params(args)
+    if not (math.isfinite(args.duration) and args.duration > 0):
+        raise ConfigError("--duration", f"must be a positive number of seconds (got {args.duration})")
+    out: Path = args.out
+    check_output(out, args.overwrite)
+
+    from gear_rig_sim.model.params import parse_overrides
+    from gear_rig_sim.progress import ProgressBar
+
+    steps = args.duration / params.integrator.dt
+    bar = ProgressBar(f"{params.model} model", enabled=not args.quiet and (steps > 2e6 or sys.stderr.isatty()))
+    viewer = None
+    if args.rerun:
+        from gear_rig_sim.viewer.sink import RerunSink
+
+        viewer = RerunSink(params, args.rerun)
+    if out.suffix.lower() == ".mcap":
+        from gear_rig_sim.recording.recorder import record_simulation
+
+        result = record_simulation(
+            params, out, args.duration, labels=parse_overrides(args.label), overrides=parse_overrides(args.overrides),
+            config_path=args.config, progress=bar, extra_sinks=[viewer] if viewer else [],
+        )
+        return 130 if result.interrupted else 0
+
+    from gear_rig_sim.model.simulator import Simulator
+    from gear_rig_sim.recording.export import write_csv, write_npz
+
+    try:
+        block = Simulator(params).run(args.duration, progress=bar, on_block=viewer.write if viewer else None)
+    finally:
+        if viewer:
+            viewer.close()
+    if out.suffix.lower() == ".csv":
+        write_csv(out, block)
+    else:
+        write_npz(out, block, {"parameters": params.to_flat(), "version": __version__})
+    return 0
+
+
+__all__ = ["add_parser", "simulate"]

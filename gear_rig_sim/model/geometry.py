@@ -1,0 +1,90 @@
+"""Mesh geometry: centre distance, pressure and position angles, contact ratio, and the mesh
+deformation δ with its gradient ∂δ/∂q (paper eqs. 2-6, 19-26 and 29-30).
+
+Coordinates q = (x1, y1, θ1, x2, y2, θ2): the pinion centre is displaced by (x1, y1) from the
+origin, the gear centre by (x2, y2) from (d, 0); θ is the total rotation (rad), the pinion
+driven positive. The rotational part of δ, ``u = R1 θ1 + R2 θ2`` (m), is carried by the
+integrator as a state of its own so that δ stays exact after any number of revolutions.
+
+Sign convention (the paper's, kept deliberately): a positive drive torque gives δ > 0 and a
+mesh force that pulls the two centres towards each other, so that under load d' < d and the
+pressure angle falls below its nominal value (section 4: 18.38° at k_b = 1e6 N/m).
+
+No inverse trigonometry in the hot path: cos α = (R1+R2)/d', sin α = √(d'²-(R1+R2)²)/d',
+cos ψ = (x2-x1+d)/d', sin ψ = (y2-y1)/d'.
+"""
+
+from __future__ import annotations
+
+import math
+
+from gear_rig_sim.model._jit import inline_kernel
+
+#: Model codes used by the kernels.
+NEW, PREVIOUS, TORSIONAL = 0, 1, 2
+MODEL_CODES = {"new": NEW, "previous": PREVIOUS, "torsional": TORSIONAL}
+
+
+@inline_kernel
+def mesh_geometry(model, x1, y1, x2, y2, u, d, rb, cos_a0, sin_a0):  # type: ignore[no-untyped-def]
+    """Mesh deformation and its translational gradient for one configuration.
+
+    Args:
+        model: NEW, PREVIOUS or TORSIONAL.
+        x1, y1, x2, y2: centre displacements, m.
+        u: rotational part of δ, R1 θ1 + R2 θ2, m.
+        d: nominal centre distance, m. rb: R1 + R2, m.
+        cos_a0, sin_a0: the nominal pressure angle (eq. 29).
+
+    Returns:
+        (δ, gx, gy, cos α, sin α, ℓ): δ in m; gx = ∂δ/∂x2 = -∂δ/∂x1 and gy = ∂δ/∂y2 = -∂δ/∂y1
+        (∂δ/∂θ1 = R1, ∂δ/∂θ2 = R2, eq. 23); the pressure angle α; ℓ = d' sin α, the length of
+        the line of action between the base circles (m). ℓ is NaN when d' ≤ R1 + R2.
+    """
+    if model == TORSIONAL:
+        # eqs. 37-38: δ = R1 θ1 + R2 θ2, no translation.
+        return u, 0.0, 0.0, cos_a0, sin_a0, d * sin_a0
+    if model == PREVIOUS:
+        # eqs. 29-30: α constant, ψ = 0.
+        delta = (x2 - x1) * sin_a0 + (y2 - y1) * cos_a0 + u
+        return delta, sin_a0, cos_a0, cos_a0, sin_a0, d * sin_a0
+    cx = x2 - x1 + d
+    cy = y2 - y1
+    dd2 = cx * cx + cy * cy  # d'², eq. 2
+    ll2 = dd2 - rb * rb
+    if not ll2 > 0.0:
+        nan = math.nan
+        return nan, nan, nan, nan, nan, nan
+    ell = math.sqrt(ll2)
+    inv_dd = 1.0 / math.sqrt(dd2)
+    cos_a = rb * inv_dd  # eq. 3
+    sin_a = ell * inv_dd
+    cos_p = cx * inv_dd  # eq. 4
+    sin_p = cy * inv_dd
+    sin_phi = sin_a * cos_p - cos_a * sin_p  # sin(α - ψ)
+    cos_phi = cos_a * cos_p + sin_a * sin_p  # cos(α - ψ)
+    delta = (x2 - x1) * sin_phi + (y2 - y1) * cos_phi + u  # eq. 5
+    # eqs. 21-22 with 24-26 (eq. 24-25 printed without the bracket around d'² - (R1+R2)²):
+    # since (x2-x1+d) sin φ + (y2-y1) cos φ = ℓ, δ = ℓ - d sin φ + u, whence
+    # ∂δ/∂x2 = cx/ℓ - d cos φ (rb cx/ℓ + cy)/d'² and ∂δ/∂y2 = cy/ℓ - d cos φ (rb cy/ℓ - cx)/d'².
+    inv_ell = 1.0 / ell
+    k = d * cos_phi * inv_dd * inv_dd
+    gx = cx * inv_ell - k * (rb * cx * inv_ell + cy)
+    gy = cy * inv_ell - k * (rb * cy * inv_ell - cx)
+    return delta, gx, gy, cos_a, sin_a, ell
+
+
+@inline_kernel
+def contact_ratio(ell, path_addenda, inv_base_pitch):  # type: ignore[no-untyped-def]
+    """Contact ratio m_p of eq. 6: (√(A1²-R1²) + √(A2²-R2²) - ℓ) / p_b.
+
+    ``path_addenda`` is √(A1²-R1²) + √(A2²-R2²) (m), ``inv_base_pitch`` is 1/p_b (1/m);
+    ℓ = d' sin α with the current centre distance and pressure angle (new model) or d sin α0
+    (previous and torsional models).
+    """
+    return (path_addenda - ell) * inv_base_pitch
+
+
+def path_of_addenda(a1: float, r1: float, a2: float, r2: float) -> float:
+    """√(A1²-R1²) + √(A2²-R2²), m: the first two terms of eq. 6."""
+    return math.sqrt(a1 * a1 - r1 * r1) + math.sqrt(a2 * a2 - r2 * r2)

@@ -1,0 +1,101 @@
+"""Sensor realism: accelerometer noise, anti-alias filter and decimation, tachometer.
+
+The accelerometer channels (``accel_x``, ``accel_y``, ``accel_t``, ``accel_r``) get
+
+* white noise of one-sided density ρ = ``sensor.noise_density`` ((m/s²)/√Hz): sampled at a
+  rate f_i, band-limited white noise of that density has the standard deviation
+  σ = ρ √(f_i / 2) per sample. The noise comes from a numpy ``Generator`` (PCG64) seeded with
+  ``sensor.seed``, drawn sample by sample (all four axes of one sample together), so the same
+  seed gives the same record however the run is cut into blocks;
+* with ``sensor.oversampling`` R > 1, the model is sampled at f_i = R f_s and the accelerations
+  (noise included) pass a linear-phase FIR low-pass before every R-th sample is kept: a
+  Blackman-windowed sinc of L = 2 R D + 1 taps, D = :data:`FILTER_DELAY` output samples,
+  cut-off :data:`CUTOFF` f_s, unit gain at DC (stop-band attenuation of the Blackman window
+  ≈ 74 dB; Oppenheim & Schafer, Discrete-Time Signal Processing, 3rd ed., sec. 7.5). Like a
+  data-acquisition front end, the filter is causal: its output lags the motion by exactly D
+  output samples. The other channels are decimated without filtering.
+
+The ``tachometer`` channel is 1.0 in the first sample after the pinion angle passes a whole
+revolution, θ1 = 2πk (once per revolution, as a key-phasor gives it), and 0.0 otherwise.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from gear_rig_sim.model.params import Sensor
+from gear_rig_sim.model.signals import INDEX
+
+ACCEL_ROWS: tuple[int, ...] = tuple(INDEX[name] for name in ("accel_x", "accel_y", "accel_t", "accel_r"))
+#: Group delay of the anti-alias filter, output samples.
+FILTER_DELAY = 14
+#: Cut-off of the anti-alias filter, as a fraction of the output sample rate.
+CUTOFF = 0.4
+
+
+def anti_alias_taps(oversampling: int) -> np.ndarray:
+    """The FIR low-pass (unit DC gain) for decimation by ``oversampling``; cut-off CUTOFF f_s."""
+    length = 2 * oversampling * FILTER_DELAY + 1
+    k = np.arange(length) - (length - 1) / 2
+    taps = np.sinc(2.0 * CUTOFF / oversampling * k) * np.blackman(length)
+    return taps / taps.sum()
+
+
+class SensorChain:
+    """Noise, anti-alias filtering, decimation and tachometer of consecutive sample blocks.
+
+    Args:
+        sensor: the ``sensor.*`` parameters.
+        sample_rate: output sample rate f_s, Hz.
+    """
+
+    def __init__(self, sensor: Sensor, sample_rate: float) -> None:
+        self.oversampling = sensor.oversampling
+        self.noise_sigma = sensor.noise_density * math.sqrt(0.5 * sample_rate * sensor.oversampling)  # m/s²
+        self._rng = np.random.default_rng(sensor.seed)
+        self._taps = anti_alias_taps(self.oversampling)[::-1].copy() if self.oversampling > 1 else None
+        self._history: np.ndarray | None = None
+        self._revolution: float | None = None
+
+    def process(self, raw: np.ndarray) -> np.ndarray:
+        """Turn the kernel's rows (``raw[channel, internal sample]``) into output samples.
+
+        ``raw`` holds R samples per output sample (R = ``oversampling``); it is modified in
+        place. The tachometer row is filled; the ``t`` row of the result is the caller's.
+        """
+        if raw.shape[1] == 0:
+            return raw[:, :0].copy()
+        if self.noise_sigma > 0.0:
+            n = raw.shape[1]
+            raw[list(ACCEL_ROWS)] += self.noise_sigma * self._rng.standard_normal((n, len(ACCEL_ROWS))).T
+        if self._taps is None:
+            out = raw
+        else:
+            out = raw[:, :: self.oversampling].copy()
+            out[list(ACCEL_ROWS)] = self._filtered(raw[list(ACCEL_ROWS)])
+        self._tachometer(out)
+        return out
+
+    def _filtered(self, accel: np.ndarray) -> np.ndarray:
+        """The FIR output at every R-th input sample of ``accel`` (rows: axes), continuous
+        across blocks (before the first sample, the signal is taken as constant)."""
+        assert self._taps is not None
+        width = self._taps.size - 1
+        if self._history is None:
+            self._history = np.repeat(accel[:, :1], width, axis=1)
+        joined = np.concatenate([self._history, accel], axis=1)
+        self._history = joined[:, joined.shape[1] - width :].copy()
+        windows = np.lib.stride_tricks.sliding_window_view(joined, self._taps.size, axis=1)
+        return windows[:, :: self.oversampling, :] @ self._taps  # type: ignore[no-any-return]
+
+    def _tachometer(self, out: np.ndarray) -> None:
+        if out.shape[1] == 0:
+            return
+        revolution = np.floor(out[INDEX["theta1"]] / (2.0 * math.pi))
+        previous = revolution[0] if self._revolution is None else self._revolution
+        pulses = out[INDEX["tachometer"]]
+        pulses[0] = float(revolution[0] != previous)
+        pulses[1:] = revolution[1:] != revolution[:-1]
+        self._revolution = float(revolution[-1])

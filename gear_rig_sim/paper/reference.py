@@ -1,0 +1,272 @@
+"""A slow, obvious NumPy implementation of the same model and Newmark step.
+
+It is written independently of the kernels, as directly from the paper as possible: δ from
+eqs. 3-5 with arccos and arctan, its gradient from eqs. 19-26 (with eq. 24-25's bracket
+restored), the full 6×6 mass matrix of eq. 27, and a Newton iteration on a
+finite-difference Jacobian of the full residual, solved by ``numpy.linalg.solve``. Tooth faults
+and backlash (docs/faults.md) are written pair by pair: the pairs in contact are listed from
+the pinion angle and summed. The tests check the numba kernels
+against it and the benchmark uses it as the in-run baseline.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from gear_rig_sim.model.faults import fault_terms
+from gear_rig_sim.model.params import Parameters
+
+#: (k_m in N/m, k_e in N): the mesh stiffness and the profile-error force of the pairs in contact.
+MeshTerms = tuple[float, float]
+
+
+@dataclass
+class ReferenceState:
+    """q, q̇, q̈ as plain 6-vectors (x1, y1, θ1, x2, y2, θ2)."""
+
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+
+
+class ReferenceModel:
+    """The equations of motion (eqs. 13-18, typos corrected) for one model."""
+
+    def __init__(self, params: Parameters, model: str | None = None) -> None:
+        self.p = params
+        self.model = params.model if model is None else model
+        pin, gear = params.pinion, params.gear
+        self.r1, self.r2 = pin.base_radius, gear.base_radius
+        self.d = params.mesh.center_distance
+        self.alpha0 = math.acos((self.r1 + self.r2) / self.d)  # eq. 29
+        tors = self.model == "torsional"
+        self.e1 = 0.0 if tors else pin.eccentricity
+        self.e2 = 0.0 if tors else gear.eccentricity
+        self.fault_active, self.fault_tooth, self.fault_teeth, self.fault_reduction, self.fault_error = (
+            fault_terms(params)
+        )
+        self.backlash = params.backlash.width if params.backlash.enabled else None
+
+    # --- eqs. 2-6 and 19-26 ------------------------------------------------------------
+    def angles(self, q: np.ndarray) -> tuple[float, float]:
+        """Pressure angle α (eq. 3) and position angle ψ (eq. 4), rad."""
+        if self.model != "new":
+            return self.alpha0, 0.0
+        x1, y1, _, x2, y2, _ = q
+        cx, cy = x2 - x1 + self.d, y2 - y1
+        return math.acos((self.r1 + self.r2) / math.hypot(cx, cy)), math.atan2(cy, cx)
+
+    def delta(self, q: np.ndarray) -> float:
+        """Mesh deformation δ, m (eq. 5, eq. 30 or R1 θ1 + R2 θ2)."""
+        x1, y1, t1, x2, y2, t2 = q
+        rot = self.r1 * t1 + self.r2 * t2
+        if self.model == "torsional":
+            return rot
+        alpha, psi = self.angles(q)
+        return (x2 - x1) * math.sin(alpha - psi) + (y2 - y1) * math.cos(alpha - psi) + rot
+
+    def gradient(self, q: np.ndarray) -> np.ndarray:
+        """∂δ/∂q from eqs. 19-26 (new), 31-36 (previous) or 37-38 (torsional)."""
+        r1, r2 = self.r1, self.r2
+        if self.model == "torsional":
+            return np.array([0.0, 0.0, r1, 0.0, 0.0, r2])
+        alpha, psi = self.angles(q)
+        sp, cp = math.sin(alpha - psi), math.cos(alpha - psi)
+        if self.model == "previous":
+            return np.array([-sp, -cp, r1, sp, cp, r2])
+        x1, y1, _, x2, y2, _ = q
+        cx, cy = x2 - x1 + self.d, y2 - y1
+        dd2 = cx * cx + cy * cy
+        rb = r1 + r2
+        root = math.sqrt(dd2 - rb * rb)
+        a_x1 = -rb * cx / (dd2 * root)  # eq. 24
+        a_y1 = -rb * cy / (dd2 * root)  # eq. 25
+        p_x1 = cy / dd2  # eq. 26
+        p_y1 = -cx / dd2
+        bracket = (x2 - x1) * cp - (y2 - y1) * sp
+        g_x1 = -sp + bracket * (a_x1 - p_x1)  # eq. 19
+        g_y1 = -cp + bracket * (a_y1 - p_y1)  # eq. 20
+        g_x2 = sp + bracket * (-a_x1 + p_x1)  # eq. 21
+        g_y2 = cp + bracket * (-a_y1 + p_y1)  # eq. 22
+        return np.array([g_x1, g_y1, r1, g_x2, g_y2, r2])  # eq. 23
+
+    def contact_ratio(self, q: np.ndarray) -> float:
+        """Eq. 6 with the current d' and α (new model) or d and α0."""
+        pin, gear = self.p.pinion, self.p.gear
+        alpha, _ = self.angles(q)
+        if self.model == "new":
+            x1, y1, _, x2, y2, _ = q
+            dist = math.hypot(x2 - x1 + self.d, y2 - y1)
+        else:
+            dist = self.d
+        return (
+            math.sqrt(pin.addendum_radius**2 - self.r1**2)
+            + math.sqrt(gear.addendum_radius**2 - self.r2**2)
+            - dist * math.sin(alpha)
+        ) / self.p.mesh.base_pitch
+
+    def stiffness(self, q: np.ndarray) -> MeshTerms:
+        """(k_m, k_e) of the square wave of Fig. 4 at the phase N1 θ1 / 2π."""
+        return self.mesh_terms(q[2], self.contact_ratio(q))
+
+    def stiffness_between(self, q0: np.ndarray, q1: np.ndarray) -> MeshTerms:
+        """(k_m, k_e) in the middle of the rotation from q0 to q1 (contact ratio at q1)."""
+        return self.mesh_terms(0.5 * (q0[2] + q1[2]), self.contact_ratio(q1))
+
+    def mesh_terms(self, theta1: float, m_p: float) -> MeshTerms:
+        """Mesh stiffness k_m = Σ k_i (N/m) and profile-error force k_e = Σ k_i e_i (N) of the
+        tooth pairs in contact at the pinion angle ``theta1`` (docs/faults.md): the pair that
+        entered at the start of the current mesh cycle, and in the two-pair zone the one
+        before it; k_u/2 each in the two-pair zone, k_l alone; the faulty tooth's pair with
+        (1 - r) k_i and e_i = e."""
+        position = self.p.pinion.teeth * theta1 / (2 * math.pi)
+        cycle = math.floor(position)
+        mesh = self.p.mesh
+        two = position - cycle < m_p - 1.0
+        cycles = (cycle, cycle - 1) if two else (cycle,)
+        k_pair = 0.5 * mesh.stiffness_two_pair if two else mesh.stiffness_one_pair
+        k_total = e_total = 0.0
+        for n in cycles:
+            k, e = k_pair, 0.0
+            if self.fault_active and n % self.fault_teeth == self.fault_tooth:
+                k, e = k_pair * (1.0 - self.fault_reduction), self.fault_error
+            k_total += k
+            e_total += k * e
+        return k_total, e_total
+
+    def crossing(self, q0: np.ndarray, q1: np.ndarray) -> float:
+        """Fraction of the rotation q0 → q1 before the first change of contact (1: none)."""
+        n1 = self.p.pinion.teeth
+        p0 = n1 * q0[2] / (2 * math.pi)
+        p1 = n1 * q1[2] / (2 * math.pi)
+        width = self.contact_ratio(q1) - 1.0
+        if p1 == p0 or not 0.0 < width < 1.0:
+            return 1.0
+        lo, hi = min(p0, p1), max(p0, p1)
+        base = math.floor(lo)
+        edges = [base + k + off for k in range(-1, 3) for off in (0.0, width)]
+        inside = [e for e in edges if lo < e < hi]
+        if not inside:
+            return 1.0
+        edge = min(inside) if p1 > p0 else max(inside)
+        return (edge - p0) / (p1 - p0)
+
+    # --- eqs. 27-28 ----------------------------------------------------------------------
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """M(q) of eq. 27."""
+        pin, gear = self.p.pinion, self.p.gear
+        m = np.zeros((6, 6))
+        for base, body, eps, th in ((0, pin, self.e1, q[2]), (3, gear, self.e2, q[5])):
+            mm = body.mass
+            m[base, base] = m[base + 1, base + 1] = mm
+            m[base, base + 2] = m[base + 2, base] = -mm * eps * math.sin(th)
+            m[base + 1, base + 2] = m[base + 2, base + 1] = mm * eps * math.cos(th)
+            m[base + 2, base + 2] = body.inertia + mm * eps * eps
+        if self.model == "torsional":
+            for i in (0, 1, 3, 4):
+                m[i, :] = 0.0
+                m[:, i] = 0.0
+                m[i, i] = 1.0
+        return m
+
+    def mesh_force(self, q: np.ndarray, v: np.ndarray, mesh: MeshTerms) -> float:
+        """F = k_m δ - k_e + c_m δ̇ (N); with backlash compressive only, on the drive flank
+        while k_m δ > k_e and on the back flank beyond δ = -b (docs/faults.md)."""
+        k, ke = mesh
+        delta = self.delta(q)
+        damping = self.p.mesh.damping * float(self.gradient(q) @ v)
+        if self.backlash is None:
+            return k * delta - ke + damping
+        if k * delta - ke > 0.0:
+            return max(k * delta - ke + damping, 0.0)
+        if delta < -self.backlash:
+            return min(k * (delta + self.backlash) + damping, 0.0)
+        return 0.0
+
+    def internal_force(self, q: np.ndarray, v: np.ndarray, mesh: MeshTerms) -> np.ndarray:
+        """N(q, q̇) of eq. 28 (bearing, centrifugal, damping and mesh terms)."""
+        pin, gear = self.p.pinion, self.p.gear
+        n = self.mesh_force(q, v, mesh) * self.gradient(q)
+        for base, body, eps in ((0, pin, self.e1), (3, gear, self.e2)):
+            th, om = q[base + 2], v[base + 2]
+            n[base] += -body.mass * eps * om * om * math.cos(th) + body.radial_damping * v[base]
+            n[base] += body.bearing_stiffness * q[base]
+            n[base + 1] += -body.mass * eps * om * om * math.sin(th) + body.radial_damping * v[base + 1]
+            n[base + 1] += body.bearing_stiffness * q[base + 1]
+            n[base + 2] += body.torsional_damping * om
+        if self.model == "torsional":
+            n[[0, 1, 3, 4]] = 0.0
+        return n
+
+    def residual(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, mesh: MeshTerms, torque: float) -> np.ndarray:
+        """M(q) a + N(q, v) - f (eqs. 27-28)."""
+        f = np.array([0.0, 0.0, torque, 0.0, 0.0, 0.0])
+        return self.mass_matrix(q) @ a + self.internal_force(q, v, mesh) - f
+
+
+def _newmark_part(model: ReferenceModel, s: ReferenceState, torque: float, dt: float, mesh: MeshTerms) -> ReferenceState:
+    """One Newmark step of ``dt`` with the mesh terms held at ``mesh``: Newton iteration
+    on a finite-difference Jacobian of the whole residual (6×6, formed once per step)."""
+    beta, gamma = model.p.integrator.beta, model.p.integrator.gamma
+    h = dt * s.v + dt * dt * (0.5 - beta) * s.a
+    w = s.v + dt * (1.0 - gamma) * s.a
+    a = s.a.copy()
+
+    def res(acc: np.ndarray) -> np.ndarray:
+        return model.residual(s.q + h + beta * dt * dt * acc, w + gamma * dt * acc, acc, mesh, torque)
+
+    r = res(a)
+    jac = np.empty((6, 6))
+    for j in range(6):
+        step = 1e-6 * (abs(a[j]) + 1.0)
+        da = np.zeros(6)
+        da[j] = step
+        jac[:, j] = (res(a + da) - r) / step
+    for _ in range(50):
+        correction = np.linalg.solve(jac, -r)
+        a = a + correction
+        if np.all(np.abs(correction) <= 1e-12 * (np.abs(a) + 1.0)):
+            break
+        r = res(a)
+    return ReferenceState(s.q + h + beta * dt * dt * a, w + gamma * dt * a, a)
+
+
+def reference_step(model: ReferenceModel, s: ReferenceState, torque: float, dt: float) -> ReferenceState:
+    """One Newmark step; split at a change of contact, where q̈ is re-solved (q, q̇ continuous)."""
+    predicted = s.q + dt * s.v + 0.5 * dt * dt * s.a
+    predicted[[0, 1, 3, 4]] = (s.q + dt * s.v)[[0, 1, 3, 4]]
+    frac = model.crossing(s.q, predicted)
+    if not 1e-6 < frac < 1.0 - 1e-6:
+        return _newmark_part(model, s, torque, dt, model.stiffness_between(s.q, predicted))
+    before = model.stiffness_between(s.q, s.q)
+    mid = _newmark_part(model, s, torque, frac * dt, before)
+    rest = dt * (1.0 - frac)
+    predicted = mid.q + rest * mid.v + 0.5 * rest * rest * mid.a
+    predicted[[0, 1, 3, 4]] = (mid.q + rest * mid.v)[[0, 1, 3, 4]]
+    after = model.stiffness_between(mid.q, predicted)
+    mid = reference_initial(model, mid.q, mid.v, torque, after)
+    return _newmark_part(model, mid, torque, rest, after)
+
+
+def reference_initial(
+    model: ReferenceModel, q: np.ndarray, v: np.ndarray, torque: float, mesh: MeshTerms | None = None
+) -> ReferenceState:
+    """The state (q, v) with its consistent acceleration (mesh terms at q unless given)."""
+    k = model.stiffness(q) if mesh is None else mesh
+    rhs = -model.residual(q, v, np.zeros(6), k, torque)
+    return ReferenceState(q.copy(), v.copy(), np.linalg.solve(model.mass_matrix(q), rhs))
+
+
+def reference_trajectory(model: ReferenceModel, n_steps: int) -> np.ndarray:
+    """q at the start and after each of ``n_steps - 1`` steps from rest (undeformed, q = 0),
+    shape (6, n_steps): the kernel's first ``n_steps`` output samples at one sample per step."""
+    p = model.p
+    state = reference_initial(model, np.zeros(6), np.zeros(6), p.load.drive_torque)
+    qs = [state.q]
+    for _ in range(n_steps - 1):
+        state = reference_step(model, state, p.load.drive_torque, p.integrator.dt)
+        qs.append(state.q)
+    return np.array(qs).T

@@ -1,0 +1,73 @@
+"""Which messages a block of samples makes: one schedule for the live rig and the recorder.
+
+For a block of consecutive samples (``data[channel, sample]``, the first at global sample
+index ``first``) the rig's topics get, in log-time order:
+
+- the per-quantity topics (``~/pressure_angle``, ``~/contact_ratio``, ``~/mesh_deformation``,
+  ``~/accel``, ``~/joint_states``) for every sample whose global index is a multiple of
+  ``output.sample_rate / rig.publish_rate`` (a grid in *simulated* time, so where the blocks
+  are cut does not matter);
+- ``~/signals``: the whole block, lossless;
+- ``/clock`` (if ``rig.publish_clock``): the time of the newest sample.
+
+Each message carries its log time: the simulation time of the sample it describes, ns. The
+live rig publishes exactly these and hands the same objects to its recorder; a batch
+recording cuts its blocks at whole ticks and feeds them through the same schedule.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from gear_rig_sim.model.params import Parameters
+from gear_rig_sim.model.signals import INDEX
+from gear_rig_sim.ros import messages as msgs
+
+
+@dataclass(frozen=True)
+class Outgoing:
+    """One message for one of the rig's topics."""
+
+    key: str  #: the topic's key in :data:`gear_rig_sim.ros.messages.TOPICS`
+    msg: Any  #: a rosbags Jazzy message value
+    stamp: int  #: ns, simulation time of the sample it describes (a recording's log time)
+
+
+def stamp_ns(t: float) -> int:
+    """A simulation time (s) as integer nanoseconds."""
+    return int(round(t * 1e9))
+
+
+class MessageSchedule:
+    """The block → messages rule of the rig's topics (see the module docstring)."""
+
+    def __init__(self, params: Parameters) -> None:
+        self.stride = max(1, round(params.output.sample_rate / params.rig.publish_rate))
+        self.publish_clock = params.rig.publish_clock
+        self.gear_radius = params.gear.base_radius
+
+    def messages(self, data: np.ndarray, first: int, torque: float) -> list[Outgoing]:
+        """The messages of the block ``data`` whose first sample has global index ``first``;
+        ``torque`` is the drive torque in force during the block, N m."""
+        n = data.shape[1]
+        if n == 0:
+            return []
+        t = data[INDEX["t"]]
+        out: list[Outgoing] = []
+        start = -(-first // self.stride) * self.stride
+        for index in range(start, first + n, self.stride):
+            column = index - first
+            stamp = stamp_ns(float(t[column]))
+            for key, msg in msgs.quantity_messages(data, column, torque, self.gear_radius).items():
+                out.append(Outgoing(key, msg, stamp))
+        newest = float(t[-1])
+        out.append(Outgoing("signals", msgs.signals_msg(data), stamp_ns(newest)))
+        if self.publish_clock:
+            out.append(Outgoing("clock", msgs.clock_msg(newest), stamp_ns(newest)))
+        return out
+
+
+__all__ = ["MessageSchedule", "Outgoing", "stamp_ns"]

@@ -1,0 +1,316 @@
+"""The ``rclpy`` transport: a real ``rclpy.node.Node`` named ``gear_rig`` (ROS 2 Jazzy).
+
+Named ``rclpy_backend`` rather than ``rclpy``: a module ``gear_rig_sim/transport/rclpy.py``
+would be found instead of the real ``rclpy`` by any code run with this folder on ``sys.path``.
+
+- **Context.** The node lives in a private :class:`rclpy.context.Context`, initialised with
+  the node's ``--ros-args`` (params file, ``-p``, remapping, ``__ns``, ``__node``) and without
+  rclpy's signal handlers: the rig stops itself on SIGINT/SIGTERM, publishing its last block.
+  Errors of ``rclpy.init`` and of the parameter overrides become a :class:`ConfigError`.
+- **Parameters.** Every entry of :data:`gear_rig_sim.model.params.SCHEMA` is declared under its
+  dotted name with the type of its default (``ros2 param describe`` shows unit, source and
+  rule). An integer given for a floating-point parameter (``-p load.drive_torque:=20``,
+  ``ros2 param set ... 25``) is taken as that double. A change is validated as a whole
+  parameter set, then offered to the rig, which refuses what cannot change while it runs.
+- **Messages.** Publishers send the CDR bytes of the rosbags Jazzy type store (the same bytes
+  the ``dds`` side and the recorder write); subscriptions are raw and decoded by rosbags. No
+  conversion to rclpy's message classes happens on the hot path.
+- **Threads.** :meth:`RclpyTransport.spin` runs the timers on the calling thread (the steady
+  clock, :mod:`.timers`) while a single-threaded executor on a second thread serves the
+  subscriptions and the parameter services; :meth:`spin` joins that thread before it returns,
+  so the rig's last tick and diagnostics never race an executor callback, and the node is
+  destroyed with no callback in flight.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import threading
+import time
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
+from typing import Any
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.context import Context
+from rclpy.duration import Duration
+from rclpy.exceptions import ParameterException, ROSInterruptException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.publisher import Publisher as RosPublisher
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+
+from gear_rig_sim.errors import ConfigError, TransportError
+from gear_rig_sim.ros.messages import NODE_NAME, TYPESTORE, QosProfile, TopicSpec
+from gear_rig_sim.model.params import SCHEMA, Parameters, check_names, default_params, from_flat
+from gear_rig_sim.ros.transport.base import FLUSH_TIMEOUT, RCL_NODE_PARAMETERS, Callback, ParameterHandler
+from gear_rig_sim.ros.transport.timers import SteadyTimer, TimerSchedule
+
+
+def ros_qos(profile: QosProfile) -> QoSProfile:
+    """The rclpy QoS of a topic (the same policies the ``dds`` side sets)."""
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=profile.depth,
+        reliability=ReliabilityPolicy.RELIABLE if profile.reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if profile.transient_local else DurabilityPolicy.VOLATILE,
+    )
+
+
+def message_class(msgtype: str) -> Any:
+    """The generated rclpy class of ``pkg/msg/Name`` (imports ``pkg.msg``)."""
+    package, kind, name = msgtype.split("/")
+    module = __import__(f"{package}.{kind}", fromlist=[name])
+    return getattr(module, name)
+
+
+@contextmanager
+def _stderr_held() -> Iterator[list[str]]:
+    """Hold what C code writes to stderr (rcl logs its own ERROR line before it fails).
+
+    The text is handed back in the yielded list; the caller re-emits it on success and drops it
+    when the failure is reported in its own words.
+    """
+    held: list[str] = []
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as sink:
+        os.dup2(sink.fileno(), 2)
+        try:
+            yield held
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            sink.seek(0)
+            held.append(sink.read().decode(errors="replace"))
+
+
+def _as_double(parameter: Parameter) -> Parameter:
+    """An INTEGER value for a floating-point parameter, as the DOUBLE it means."""
+    spec = SCHEMA.get(parameter.name)
+    if spec is not None and isinstance(spec.default, float) and parameter.type_ == Parameter.Type.INTEGER:
+        return Parameter(parameter.name, Parameter.Type.DOUBLE, float(parameter.value))
+    return parameter
+
+
+class GearRigNode(Node):
+    """The ROS node: the schema's parameters, typed, described and validated on set."""
+
+    def __init__(self, node_name: str, defaults: Mapping[str, Any], context: Context) -> None:
+        super().__init__(node_name, context=context)
+        # Overrides (params file, -p) are held by rclpy until declaration; integers meant as
+        # doubles are fixed before the declared types are checked against them.
+        overrides: dict[str, Parameter] = self._parameter_overrides
+        for name, parameter in list(overrides.items()):
+            overrides[name] = _as_double(parameter)
+        unknown = {name: None for name in overrides if name not in RCL_NODE_PARAMETERS}
+        check_names(unknown, f"ROS parameter of node {self.get_fully_qualified_name()}")
+        for key, spec in SCHEMA.items():
+            unit = f" [{spec.unit}]" if spec.unit else ""
+            descriptor = ParameterDescriptor(
+                name=key, description=f"{spec.doc}{unit}", additional_constraints=spec.rule
+            )
+            self.declare_parameter(key, defaults[key], descriptor)
+        self.handler: ParameterHandler | None = None
+        self.add_pre_set_parameters_callback(lambda params: [_as_double(p) for p in params])
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+    def values(self) -> dict[str, Any]:
+        """The current parameter values by dotted name."""
+        return {key: self.get_parameter(key).value for key in SCHEMA}
+
+    def _on_set_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
+        changes = {p.name: p.value for p in parameters if p.name in SCHEMA}
+        flat = self.values()
+        flat.update(changes)
+        try:
+            from_flat(flat)
+        except ConfigError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        reason = self.handler(changes) if self.handler is not None and changes else None
+        return SetParametersResult(successful=reason is None, reason=reason or "")
+
+
+class RclpyPublisher:
+    """Publishes rosbags message values as their CDR bytes."""
+
+    def __init__(self, publisher: RosPublisher, msgtype: str) -> None:
+        self._publisher = publisher
+        self._msgtype = msgtype
+
+    def publish(self, msg: Any) -> None:
+        """Serialize (rosbags) and publish one message."""
+        self._publisher.publish(bytes(TYPESTORE.serialize_cdr(msg, self._msgtype)))
+
+
+class RclpyTransport:
+    """One ROS 2 node through rclpy.
+
+    Args:
+        node_name: the node's name (``--ros-args -r __node:=...`` renames it).
+        args: the process's command line for ``rclpy.init`` (``[prog, '--ros-args', ...]``).
+        defaults: parameter defaults by dotted name (e.g. a config file with ``--set``);
+            ROS parameter overrides (params file, ``-p``) win over them.
+
+    Raises:
+        ConfigError: bad ``--ros-args`` or parameter overrides.
+    """
+
+    name = "rclpy"
+
+    def __init__(
+        self,
+        node_name: str = NODE_NAME,
+        args: Sequence[str] | None = None,
+        defaults: Parameters | None = None,
+    ) -> None:
+        self._context = Context()
+        argv = list(args) if args is not None else ["gear_rig_node"]
+        with _stderr_held() as held:
+            try:
+                rclpy.init(args=argv, context=self._context, signal_handler_options=SignalHandlerOptions.NO)
+            except Exception as exc:  # rclpy's RCLError family lives in its C extension
+                self._context.try_shutdown()
+                raise ConfigError("--ros-args", _init_error(exc)) from None
+        _echo(held)
+        flat = (defaults or default_params()).to_flat()
+        try:
+            self._node = GearRigNode(node_name, flat, self._context)
+        except ParameterException as exc:
+            self._context.try_shutdown()
+            raise ConfigError("--ros-args", f"parameter override refused: {exc}") from None
+        except BaseException:
+            self._context.try_shutdown()
+            raise
+        self._executor = SingleThreadedExecutor(context=self._context)
+        self._executor.add_node(self._node)
+        self._timers = TimerSchedule()
+        self._stop = threading.Event()
+        self._wake = threading.Event()
+        self._closed = False
+        self._executor_error: BaseException | None = None
+        self._publishers: list[RosPublisher] = []
+
+    @property
+    def node(self) -> GearRigNode:
+        """The rclpy node."""
+        return self._node
+
+    @property
+    def logger(self) -> Any:
+        """The node's rcutils logger (``[INFO] [time] [gear_rig]: ...``, and ``/rosout``)."""
+        return self._node.get_logger()
+
+    @property
+    def node_path(self) -> str:
+        """The node's fully qualified name, e.g. ``/gear_rig``."""
+        return str(self._node.get_fully_qualified_name())
+
+    def resolve(self, topic: str) -> str:
+        """A topic name as this node resolves it (namespace, ``~``, remapping)."""
+        return str(self._node.resolve_topic_name(topic))
+
+    def parameters(self, defaults: Parameters) -> Parameters:
+        """The node's parameters, validated (``defaults`` were given at construction)."""
+        return from_flat(self._node.values())
+
+    def on_parameter_change(self, handler: ParameterHandler) -> None:
+        """Ask ``handler(changes)`` about every valid change; it returns a reason to refuse."""
+        self._node.handler = handler
+
+    def create_publisher(self, topic: TopicSpec) -> RclpyPublisher:
+        """A publisher with the topic's QoS."""
+        publisher = self._node.create_publisher(message_class(topic.msgtype), topic.name, ros_qos(topic.qos))
+        self._publishers.append(publisher)
+        return RclpyPublisher(publisher, topic.msgtype)
+
+    def create_subscription(self, topic: TopicSpec, callback: Callback) -> None:
+        """Call ``callback(msg)`` (a rosbags value) for every message on ``topic``."""
+        msgtype = topic.msgtype
+
+        def receive(data: bytes) -> None:
+            if len(data) >= 4:  # Fast DDS can hand over empty samples from a flooded foreign writer
+                callback(TYPESTORE.deserialize_cdr(data, msgtype))
+
+        self._node.create_subscription(
+            message_class(msgtype), topic.name, receive, ros_qos(topic.qos), raw=True
+        )
+
+    def create_timer(self, period: float, callback: Callable[[], None]) -> SteadyTimer:
+        """Call ``callback()`` every ``period`` s of the steady clock, from :meth:`spin`."""
+        return self._timers.add(period, callback)
+
+    def now(self) -> float:
+        """The steady clock, s."""
+        return self._timers.now()
+
+    def _serve(self) -> None:
+        """The executor thread: subscriptions and parameter services until the stop."""
+        try:
+            while not self._stop.is_set() and self._context.ok():
+                self._executor.spin_once(timeout_sec=0.1)
+        except (ExternalShutdownException, ROSInterruptException):
+            pass
+        except BaseException as exc:  # handed to the spinning thread, which raises it
+            self._executor_error = exc
+            self.request_stop()
+
+    def spin(self) -> None:
+        """Run the timers here and the node's callbacks on an executor thread, until
+        :meth:`request_stop`; the executor thread has ended when this returns."""
+        server = threading.Thread(target=self._serve, name="gear_rig-executor", daemon=True)
+        server.start()
+        try:
+            while not self._stop.is_set() and self._context.ok():
+                self._timers.run_due()
+                wait = self._timers.wait_time(0.1)
+                if wait > 0.0:
+                    self._wake.wait(wait)
+        finally:
+            self._stop.set()
+            self._executor.wake()
+            server.join()
+        if self._executor_error is not None:
+            raise TransportError(f"rclpy executor failed: {self._executor_error}") from self._executor_error
+
+    def request_stop(self) -> None:
+        """Make :meth:`spin` return (safe from signal handlers and other threads)."""
+        self._stop.set()
+        self._wake.set()
+
+    def shutdown(self) -> None:
+        """Wait (at most :data:`FLUSH_TIMEOUT` s) until reliable readers have acknowledged what
+        was published, then destroy the node and shut the context down; harmless to repeat."""
+        if self._closed:
+            return
+        self._closed = True
+        self._stop.set()
+        self._timers.clear()
+        deadline = time.monotonic() + FLUSH_TIMEOUT
+        for publisher in self._publishers:
+            left = max(deadline - time.monotonic(), 0.0)
+            publisher.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
+        self._executor.shutdown()
+        self._node.destroy_node()
+        self._context.try_shutdown()
+
+
+def _init_error(exc: BaseException) -> str:
+    """rclpy.init's error in one line, without rcl's source locations."""
+    text = " ".join(str(exc).split())
+    if type(exc).__name__ == "UnknownROSArgsError":
+        return f"unknown ROS arguments {text}"
+    return text.split(", at /")[0].removeprefix("failed to initialize rcl: ")
+
+
+def _echo(held: list[str]) -> None:
+    """Write held stderr text back (what rcl said while it succeeded)."""
+    text = "".join(held)
+    if text:
+        os.write(2, text.encode())
+
+
+__all__ = ["GearRigNode", "RclpyPublisher", "RclpyTransport", "message_class", "ros_qos"]

@@ -1,0 +1,161 @@
+"""The ``dask`` executor: one dask.distributed task per run.
+
+The client connects to the scheduler at ``scheduler`` (``tcp://host:8786``), or starts a
+``LocalCluster`` bound to 127.0.0.1 (no dashboard, one thread per worker process). Every run is
+one task, :func:`gear_rig_sim.sweeps.runs.run_at`; the task writes its MCAP file itself (so the output
+location must be reachable from the workers: a shared folder or an fsspec URL) and returns
+only its manifest row, which the client writes (the manifest has one writer).
+
+Worker deaths: the scheduler reports a task whose worker died as ``KilledWorker``; the client
+then submits the run again, at most ``retries`` times, after which the run is ``failed`` with
+the reason. The ``LocalCluster`` started here sets ``distributed.scheduler.allowed-failures``
+to 0 so that ``retries`` is the only bound; an existing scheduler also applies its own
+(default 3) before reporting ``KilledWorker``. A dead attempt's temporary file is never
+renamed; the client removes such files when the sweep ends.
+
+Warm-up: :class:`WarmUp`, a worker plugin registered once per sweep (idempotent, so a
+cluster's workers keep it across sweeps and restarted workers get it again), runs
+:func:`gear_rig_sim.sweeps.runs.warm_up` in each worker when the worker starts or joins.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import uuid
+from collections.abc import Iterator, Sequence
+from types import TracebackType
+from typing import Any
+
+import dask
+from distributed import Client, Future, LocalCluster, as_completed
+from distributed.diagnostics.plugin import WorkerPlugin
+from distributed.scheduler import KilledWorker
+
+from gear_rig_sim.errors import ConfigError
+from gear_rig_sim.sweeps.storage import Location
+from gear_rig_sim.sweeps.runs import FAILED, Row, RunSpec, manifest_row, run_at, warm_up
+
+#: LocalCluster options that keep the scheduler, the workers and their HTTP servers (the
+#: scheduler's health and metrics routes; the dashboard if bokeh is installed) on 127.0.0.1.
+LOOPBACK: dict[str, Any] = {"host": "127.0.0.1", "scheduler_port": 0, "dashboard_address": "127.0.0.1:0"}
+
+#: Name of the warm-up plugin on the workers.
+WARM_UP_PLUGIN = "gear_rig_sim-warm-up"
+
+
+class WarmUp(WorkerPlugin):
+    """Runs :func:`~gear_rig_sim.sweeps.runs.warm_up` once per worker (off the worker's event loop);
+    ``seconds`` is what it took there."""
+
+    name = WARM_UP_PLUGIN
+    idempotent = True
+
+    def __init__(self) -> None:
+        self.seconds: float | None = None
+
+    async def setup(self, worker: Any) -> None:
+        """Warm the worker's process up before it takes a run."""
+        self.seconds = await asyncio.to_thread(warm_up)
+
+
+class DaskExecutor:
+    """Runs on a dask.distributed cluster.
+
+    Args:
+        scheduler: address of an existing scheduler; None starts a ``LocalCluster``.
+        workers: worker processes of that ``LocalCluster`` (one thread each).
+        retries: how many times a run whose worker died is submitted again.
+        processes: ``LocalCluster`` workers as processes (False: threads of this process,
+            talking in-process; for tests of ``memory://`` outputs).
+    """
+
+    name = "dask"
+
+    def __init__(
+        self, scheduler: str | None = None, workers: int = 2, retries: int = 2, *, processes: bool = True
+    ) -> None:
+        self.scheduler = scheduler
+        self.workers = workers
+        self.retries = retries
+        self.processes = processes
+        self.client: Client | None = None
+        self.cluster: LocalCluster | None = None
+        self._token = uuid.uuid4().hex[:8]
+        self._running: dict[str, tuple[Future, RunSpec, int, str]] = {}
+
+    def __enter__(self) -> DaskExecutor:
+        try:
+            if self.scheduler:
+                self.client = Client(self.scheduler, timeout="20s")
+            else:
+                with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+                    self.cluster = LocalCluster(
+                        n_workers=self.workers,
+                        threads_per_worker=1,
+                        processes=self.processes,
+                        silence_logs=logging.ERROR,
+                        **(LOOPBACK if self.processes else {}),
+                    )
+                self.client = Client(self.cluster)
+        except OSError as exc:  # TimeoutError included
+            self.__exit__(type(exc), exc, None)
+            where = self.scheduler or "a LocalCluster on 127.0.0.1"
+            raise ConfigError("--scheduler", f"cannot connect to {where} ({exc})") from None
+        self.client.register_plugin(WarmUp())
+        return self
+
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
+        if self.client is not None:
+            if self._running:
+                self.client.cancel([entry[0] for entry in self._running.values()])
+            self.client.close()
+            self.client = None
+        if self.cluster is not None:
+            self.cluster.close()
+            self.cluster = None
+        self._running = {}
+
+    @property
+    def address(self) -> str:
+        """The scheduler's address."""
+        if self.client is None:
+            raise RuntimeError("DaskExecutor is not started (use 'with')")
+        return str(self.client.scheduler.address)
+
+    def _submit(self, spec: RunSpec, location: Location, attempt: int, lost: str = "") -> Future:
+        """Submit one attempt of a run; ``lost`` says why earlier attempts were lost."""
+        assert self.client is not None
+        key = f"gear_rig_sim-run-{spec.name}-{self._token}-{attempt}"
+        future = self.client.submit(run_at, spec, location, key=key, pure=False)
+        self._running[key] = (future, spec, attempt, lost)
+        return future
+
+    def run(self, specs: Sequence[RunSpec], location: Location) -> Iterator[Row]:
+        """One task per run; rows as tasks finish (runs whose worker died go again)."""
+        if self.client is None:
+            raise RuntimeError("DaskExecutor.run outside 'with'")
+        finished = as_completed([self._submit(spec, location, 0) for spec in specs])
+        for future in finished:
+            _, spec, attempt, lost = self._running.pop(future.key)
+            try:
+                row: Row = future.result()
+            except KilledWorker as exc:
+                lost = f"{lost}; {exc}" if lost else str(exc)
+                if attempt < self.retries:
+                    finished.add(self._submit(spec, location, attempt + 1, lost))
+                    continue
+                row = manifest_row(spec, FAILED, f"its worker died {attempt + 1} times ({lost})")
+            except Exception as exc:  # noqa: BLE001 - a task error outside the run (e.g. unpickling)
+                row = manifest_row(spec, FAILED, f"task error {type(exc).__name__}: {exc}")
+            else:
+                if attempt:
+                    note = f"done on attempt {attempt + 1}, after its worker died ({lost})"
+                    row = {**row, "message": f"{row['message']}; {note}" if row["message"] else note}
+            future.release()
+            yield row
+
+
+__all__ = ["LOOPBACK", "WARM_UP_PLUGIN", "DaskExecutor", "WarmUp"]

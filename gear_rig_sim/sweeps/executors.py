@@ -1,0 +1,172 @@
+"""Where a sweep's runs execute: behind one small protocol, a name → executor table.
+
+An :class:`Executor` is a context manager (enter: start workers; exit: stop them, at once if
+an exception is leaving) whose :meth:`Executor.run` takes the runs still to do and yields one
+manifest row per run as runs finish, in any order. Rows only; the manifest, resumption and
+progress bar stay with :func:`gear_rig_sim.sweeps.sweep.run_sweep`, the only writer of the manifest.
+
+- ``local`` (:class:`LocalExecutor`): ``spawn`` worker processes on this machine.
+- ``dask`` (:class:`gear_rig_sim.sweeps.dask_executor.DaskExecutor`): one task per run on a
+  dask.distributed cluster (needs the ``dask`` extra).
+
+Every worker warms up once (:func:`gear_rig_sim.sweeps.runs.warm_up`: numba kernels, serializers)
+before its first run.
+"""
+
+from __future__ import annotations
+
+import importlib
+import multiprocessing
+import signal
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from collections.abc import Callable, Iterator, Sequence
+from types import TracebackType
+from typing import Protocol, runtime_checkable
+
+from gear_rig_sim.errors import ConfigError
+from gear_rig_sim.sweeps.storage import Location
+from gear_rig_sim.sweeps.runs import FAILED, Row, RunSpec, manifest_row, run_at, warm_up
+
+
+
+@runtime_checkable
+class Executor(Protocol):
+    """Runs a sweep's runs; see the module docstring."""
+
+    name: str
+
+    def __enter__(self) -> Executor: ...
+
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None: ...
+
+    def run(self, specs: Sequence[RunSpec], location: Location) -> Iterator[Row]:
+        """Run every spec into ``location``; yield each run's manifest row when it finishes."""
+        ...
+
+
+def _pool_init() -> None:
+    """Pool workers leave SIGINT to the parent (which stops the sweep) and warm up once."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    warm_up()
+
+
+def _noted(row: Row, attempt: int) -> Row:
+    """A finished run's row, noting a retry after a lost worker."""
+    if not attempt:
+        return row
+    note = f"done on attempt {attempt + 1}, after a worker process died"
+    return {**row, "message": f"{row['message']}; {note}" if row["message"] else note}
+
+
+class LocalExecutor:
+    """``workers`` spawn processes on this machine (:mod:`concurrent.futures`).
+
+    A worker that dies (killed, out of memory) breaks the pool; the runs that had not
+    finished then go again on a fresh pool, each at most ``retries`` more times, and a run
+    done after such a loss says so in its message, as with ``dask``.
+    """
+
+    name = "local"
+
+    def __init__(self, workers: int = 1, retries: int = 2) -> None:
+        if workers < 1:
+            raise ConfigError("workers", f"must be at least 1 (got {workers})")
+        self.workers = workers
+        self.retries = retries
+        self._pool: ProcessPoolExecutor | None = None
+
+    def _start(self) -> ProcessPoolExecutor:
+        context = multiprocessing.get_context("spawn")
+        return ProcessPoolExecutor(self.workers, mp_context=context, initializer=_pool_init)
+
+    def __enter__(self) -> LocalExecutor:
+        self._pool = self._start()
+        return self
+
+    def _stop(self, at_once: bool) -> None:
+        pool, self._pool = self._pool, None
+        if pool is None:
+            return
+        if at_once:  # an exception (SIGINT/SIGTERM) is leaving: do not wait for running runs
+            for process in list(getattr(pool, "_processes", {}).values()):
+                process.terminate()
+        pool.shutdown(wait=True, cancel_futures=at_once)
+
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
+        self._stop(at_once=exc is not None)
+
+    def run(self, specs: Sequence[RunSpec], location: Location) -> Iterator[Row]:
+        """Runs in the pool, rows as they finish (runs lost with a dead worker go again)."""
+        if self._pool is None:
+            raise RuntimeError("LocalExecutor.run outside 'with'")
+        pending = {self._pool.submit(run_at, spec, location): (spec, 0) for spec in specs}
+        while pending:
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            lost: list[tuple[RunSpec, int]] = []
+            for future in done:
+                spec, attempt = pending.pop(future)
+                if isinstance(future.exception(), BrokenProcessPool):
+                    lost.append((spec, attempt))
+                else:
+                    yield _noted(future.result(), attempt)
+            if not lost:
+                continue
+            # The pool is broken: every run not finished by now fails with it.
+            for future in list(pending):
+                spec, attempt = pending.pop(future)
+                if future.done() and future.exception() is None:
+                    yield _noted(future.result(), attempt)
+                else:
+                    lost.append((spec, attempt))
+            self._stop(at_once=True)
+            self._pool = self._start()
+            for spec, attempt in lost:
+                if attempt < self.retries:
+                    pending[self._pool.submit(run_at, spec, location)] = (spec, attempt + 1)
+                else:
+                    yield manifest_row(spec, FAILED, f"its worker process died {attempt + 1} times")
+
+
+def _dask(workers: int, scheduler: str | None, retries: int) -> Executor:
+    try:  # by name, as the transports are: the dask module builds on this one
+        DaskExecutor = getattr(importlib.import_module("gear_rig_sim.sweeps.dask_executor"), "DaskExecutor")
+    except ImportError as exc:
+        raise ConfigError(
+            "--executor dask", f"needs dask.distributed ({exc}); install it with pip install 'gear_rig_sim[dask]'"
+        ) from None
+    return DaskExecutor(scheduler=scheduler, workers=workers, retries=retries)
+
+
+#: Executor name → factory(workers, scheduler, retries).
+EXECUTORS: dict[str, Callable[[int, str | None, int], Executor]] = {
+    "local": lambda workers, scheduler, retries: LocalExecutor(workers, retries),
+    "dask": _dask,
+}
+
+
+def make_executor(
+    executor: str | Executor, *, workers: int = 1, scheduler: str | None = None, retries: int = 2
+) -> Executor:
+    """The executor of that name (an :class:`Executor` instance is returned as it is).
+
+    Raises:
+        ConfigError: unknown name (the message lists the valid ones), a scheduler address
+            without ``dask``, negative retries, or dask not installed.
+    """
+    if not isinstance(executor, str):
+        return executor
+    if executor not in EXECUTORS:
+        raise ConfigError("--executor", f"unknown executor {executor!r}; valid: {', '.join(EXECUTORS)}")
+    if scheduler and executor != "dask":
+        raise ConfigError("--scheduler", "a scheduler address needs --executor dask")
+    if retries < 0:
+        raise ConfigError("retries", f"must be 0 or more (got {retries})")
+    return EXECUTORS[executor](workers, scheduler, retries)
+
+
+__all__ = ["EXECUTORS", "Executor", "LocalExecutor", "make_executor"]
