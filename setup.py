@@ -36,7 +36,7 @@ setup(
         "dds": ["cyclonedds>=0.10.5"],
         "viewer": ["rerun-sdk>=0.41"],
         "plots": ["matplotlib>=3.7"],
-        "test": ["pytest>=8", "mypy>=1.10"],
+        "test": ["pytest>=8", "mypy>=1.10", "ruff>=0.17"],
         # ROS 2 Jazzy from its Python wheels (CPython 3.10-3.13, manylinux x86_64): rclpy on
         # Fast DDS and the message packages the rig uses. colcon users get them from rosdep.
         "ros": [

@@ -20,8 +20,8 @@ import time
 import numpy as np
 
 from gear_rig_sim.model.params import default_params
-from gear_rig_sim.paper.reference import ReferenceModel, reference_initial, reference_step
 from gear_rig_sim.model.simulator import Simulator
+from gear_rig_sim.paper.reference import ReferenceModel, reference_initial, reference_step
 
 STARTUP = """
 import time
@@ -75,7 +75,8 @@ def main() -> None:
     args = parser.parse_args()
     dt = default_params().integrator.dt
     print(f"dt = {dt:g} s, {args.repeats} x {args.seconds} s simulated per model, best repeat")
-    print(f"{'model':<10} {'ns/step':>9} {'real-time factor':>17} {'Newton it/step':>15} {'reference ns/step':>18} {'speed-up':>9}")
+    print(f"{'model':<10} {'ns/step':>9} {'real-time factor':>17} {'Newton it/step':>15} "
+          f"{'reference ns/step':>18} {'speed-up':>9}")
     for model in ("new", "previous", "torsional"):
         ns, iters = kernel_ns_per_step(model, args.seconds, args.repeats)
         ref_ns = reference_ns_per_step(model, args.reference_steps)

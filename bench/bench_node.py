@@ -35,10 +35,10 @@ import psutil
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(ROOT / "test")]
 
-import conftest  # noqa: E402,F401  (this process: LOCALHOST discovery, a domain of its own)
-from rig_helpers import HAVE_RCLPY, make_client, start_rig, stop_rig, unique_domain  # noqa: E402
+import conftest  # noqa: F401  (this process: LOCALHOST discovery, a domain of its own)
+from rig_helpers import HAVE_RCLPY, make_client, start_rig, stop_rig, unique_domain
 
-from gear_rig_sim.model.signals import INDEX  # noqa: E402
+from gear_rig_sim.model.signals import INDEX
 
 TICK = 0.01  # s, the default rig.tick_rate of 100 Hz
 
@@ -75,7 +75,9 @@ def _session(side: str, client_kind: str, rate: float, seconds: float, tmp: Path
             "lag_max": max(float(d["lag_max"]) for d in diags) if diags else float("inf"),
             "lag_end": float(diags[-1]["lag"]) if diags else float("inf"),
             "overruns": overruns,
-            "kernel_step": statistics.median(float(d["kernel_time_per_step"]) for d in diags) if diags else float("nan"),
+            "kernel_step": (
+                statistics.median(float(d["kernel_time_per_step"]) for d in diags) if diags else float("nan")
+            ),
             "kernel_share": statistics.median(float(d["kernel_share"]) for d in diags) if diags else float("nan"),
             "contiguous": contiguous,
             "received_rate": (len(t) - 1) / (t[-1] - t[0]) if len(t) > 1 else 0.0,
@@ -159,7 +161,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--client", choices=("rclpy", "dds"), default="rclpy" if HAVE_RCLPY else "dds",
                         help="the watching client's side (default: %(default)s)")
     parser.add_argument("--seconds", type=float, default=4.0, help="watching time per session (default %(default)s s)")
-    parser.add_argument("--repeats", type=int, default=3, help="CPU sessions per side, alternating (default %(default)s)")
+    parser.add_argument("--repeats", type=int, default=3,
+        help="CPU sessions per side, alternating (default %(default)s)")
     parser.add_argument("--rates", default="50000,100000,200000,500000", help="output sample rates to try, Hz")
     parser.add_argument("--latency-repeats", type=int, default=12)
     args = parser.parse_args(argv)
@@ -186,13 +189,15 @@ def main(argv: list[str] | None = None) -> int:
                         measured = _latency(s, args.latency_repeats)
                         time.sleep(1.2)
                         with s["client"].lock:
-                            latency[side] = (measured, float(s["client"].received.diagnostics[-1][1]["command_latency"]))
+                            last = s["client"].received.diagnostics[-1][1]
+                            latency[side] = (measured, float(last["command_latency"]))
                 finally:
                     _close(s)
         print("largest output sample rate in real time:")
         for side in sides:
             best[side] = _rates(side, args.client, rates, args.seconds, tmp)
-    print("\nside   | CPU at the defaults (median) | outside the kernel | largest rate | command -> effect (median / max)")
+    print("\nside   | CPU at the defaults (median) | outside the kernel | largest rate | "
+          "command -> effect (median / max)")
     for side in sides:
         ms = sorted(1e3 * x for x in latency[side][0])
         print(

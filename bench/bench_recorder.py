@@ -27,10 +27,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from gear_rig_sim.recording.mcapfile import ZSTD_LEVEL  # noqa: E402
-from gear_rig_sim.model.params import default_params  # noqa: E402
-from gear_rig_sim.recording.recorder import BLOCK_SAMPLES, BlockRecorder, record_simulation  # noqa: E402
-from gear_rig_sim.model.simulator import Simulator, samples_in  # noqa: E402
+from gear_rig_sim.model.params import default_params
+from gear_rig_sim.model.simulator import Simulator, samples_in
+from gear_rig_sim.recording.mcapfile import ZSTD_LEVEL
+from gear_rig_sim.recording.recorder import BLOCK_SAMPLES, BlockRecorder, record_simulation
 
 
 def _cpu() -> float:

@@ -90,7 +90,9 @@ def scenario_file(folder: Path, runs: int, seconds: float) -> Path:
     """The standard small scenario: ``runs`` drive torques, ``seconds`` simulated each."""
     torques = ", ".join(f"{20.0 + i:.1f}" for i in range(runs))
     path = folder / "bench.yaml"
-    path.write_text(f"name: bench\nduration: {seconds}\nruns: [{{name: r}}]\ngrid: {{load.drive_torque: [{torques}]}}\n")
+    path.write_text(
+        f"name: bench\nduration: {seconds}\nruns: [{{name: r}}]\ngrid: {{load.drive_torque: [{torques}]}}\n"
+    )
     return path
 
 
@@ -193,7 +195,8 @@ def main() -> None:
     best_dask = min(remote, key=lambda r: r["elapsed"])
     print(f"\nsweep of {args.runs} runs x {args.seconds:g} s simulated (best of {args.repeats}):")
     for name, r in (("local", best_local), ("dask", best_dask)):
-        print(f"  {name:5s}  {r['per_minute']:6.1f} runs/min overall ({r['elapsed']:.2f} s, start-up {r['startup']:.2f} s), "
+        print(f"  {name:5s}  {r['per_minute']:6.1f} runs/min overall ({r['elapsed']:.2f} s, "
+              f"start-up {r['startup']:.2f} s), "
               f"{r['steady_per_minute']:6.1f} runs/min steady; mean run {r['mean_run']:.3f} s; "
               f"overhead {1e3 * r['overhead']:.0f} ms/run = {100 * r['overhead'] / r['mean_run']:.1f} % of a run")
     print(f"  dask round trip per no-op task: {1e3 * trip:.1f} ms")

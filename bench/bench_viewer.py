@@ -28,9 +28,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from gear_rig_sim.model.params import default_params  # noqa: E402
-from gear_rig_sim.model.simulator import Simulator  # noqa: E402
-from gear_rig_sim.viewer.sink import DEFAULT_DISPLAY_RATE, DEFAULT_FRAME_RATE, RerunSink  # noqa: E402
+from gear_rig_sim.model.params import default_params
+from gear_rig_sim.model.simulator import Simulator
+from gear_rig_sim.viewer.sink import DEFAULT_DISPLAY_RATE, DEFAULT_FRAME_RATE, RerunSink
 
 
 def _blocks(total: int, block: int) -> list[int]:
@@ -56,8 +56,10 @@ def batch_run(  # type: ignore[no-untyped-def]
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=5.0, help="simulated seconds per run (default 5)")
-    parser.add_argument("--block", type=int, default=None, help="samples per chunk (default: the simulator's, 5e5 steps)")
-    parser.add_argument("--display-rate", type=float, default=DEFAULT_DISPLAY_RATE, help="series buckets per simulated second")
+    parser.add_argument("--block", type=int, default=None,
+        help="samples per chunk (default: the simulator's, 5e5 steps)")
+    parser.add_argument("--display-rate", type=float, default=DEFAULT_DISPLAY_RATE,
+        help="series buckets per simulated second")
     parser.add_argument("--frame-rate", type=float, default=DEFAULT_FRAME_RATE, help="2D frames per simulated second")
     parser.add_argument("--repeat", type=int, default=5, help="alternated runs with and without the viewer")
     args = parser.parse_args(argv)
@@ -128,16 +130,19 @@ def main(argv: list[str] | None = None) -> int:
     verdict = "meets" if ratio_best < 1.2 else "misses"
     print(f"overhead ratio (wall): best {ratio_best:.3f}, median {ratio_median:.3f} ({verdict} the < 1.20 target)")
     print(f"overhead ratio (CPU time, all threads; less sensitive to other load): best "
-          f"{min(view_cpu) / min(base_cpu):.3f}, median {statistics.median(view_cpu) / statistics.median(base_cpu):.3f}")
+          f"{min(view_cpu) / min(base_cpu):.3f}, "
+          f"median {statistics.median(view_cpu) / statistics.median(base_cpu):.3f}")
     cost = max(view - base, 1e-9)
     print(f"viewer cost: {1e3 * (view - base) / args.duration:.1f} ms per simulated second; in the batch run "
           f"{total / cost:.3g} samples/s taken in, {sink.points_out / cost:.3g} series points/s logged")
     print(f"sink alone (blocks of 2500): {max(throughput):.3g} samples/s taken in "
-          f"({max(throughput) / params.output.sample_rate:.0f}x real time); CPU {1e3 * min(sink_cpu) / args.duration:.1f} ms "
+          f"({max(throughput) / params.output.sample_rate:.0f}x real time); "
+          f"CPU {1e3 * min(sink_cpu) / args.duration:.1f} ms "
           f"per simulated second against the simulator's {1e3 * min(base_cpu) / args.duration:.1f} ms "
           f"(ratio {1 + min(sink_cpu) / min(base_cpu):.3f})")
     for label, costs in tick_costs.items():
-        print(f"live ticks {label} ({tick_samples} samples, budget {budget * 1e3:.1f} ms): mean {costs.mean() * 1e3:.2f} ms, "
+        print(f"live ticks {label} ({tick_samples} samples, budget {budget * 1e3:.1f} ms): "
+              f"mean {costs.mean() * 1e3:.2f} ms, "
               f"p99 {np.percentile(costs, 99) * 1e3:.2f} ms, max {costs.max() * 1e3:.2f} ms")
     mean = tick_costs["with viewer"].mean()
     print(f"live rig with viewer: {mean / budget:.0%} of the tick budget on average "

@@ -19,10 +19,11 @@ exercised across processes in test/test_transport_rclpy.py.
 import os
 
 from ament_index_python.packages import get_package_share_directory
-from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
+
+from launch import LaunchDescription
 
 
 def _node(context, *args, **kwargs):
@@ -54,7 +55,8 @@ def generate_launch_description():
     return LaunchDescription([
         DeclareLaunchArgument("params_file", default_value=default_params, description="ROS 2 params file"),
         DeclareLaunchArgument("record", default_value="", description="MCAP file to record to ('' = off)"),
-        DeclareLaunchArgument("rerun", default_value="", description="Rerun mode: spawn | save:FILE.rrd | connect[:URL]"),
+        DeclareLaunchArgument("rerun", default_value="",
+            description="Rerun mode: spawn | save:FILE.rrd | connect[:URL]"),
         DeclareLaunchArgument("namespace", default_value="", description="node namespace"),
         OpaqueFunction(function=_node),
     ])

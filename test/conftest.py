@@ -14,7 +14,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from gear_rig_sim.ros.transport.discovery import localhost_env  # noqa: E402
+from gear_rig_sim.ros.transport.discovery import localhost_env
 
 _domain = int(os.environ.get("GEAR_RIG_TEST_DOMAIN") or 100 + os.getpid() % 100)
 _env = localhost_env(_domain)

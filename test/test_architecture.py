@@ -90,7 +90,8 @@ def test_the_model_knows_no_middleware_file_format_or_viewer() -> None:
     modules = _modules()
     for name, path in modules.items():
         if name.startswith("gear_rig_sim.model"):
-            outside = {m for m in _imports(path, modules) if not m.startswith(("gear_rig_sim.model", "gear_rig_sim.errors"))}
+            own = ("gear_rig_sim.model", "gear_rig_sim.errors")
+            outside = {m for m in _imports(path, modules) if not m.startswith(own)}
             assert not outside, (name, outside)
 
 
@@ -99,8 +100,49 @@ def test_help_imports_no_heavy_module() -> None:
         "import sys\n"
         "from gear_rig_sim.cli.main import build_parser\n"
         "build_parser().format_help()\n"
-        "heavy = [m for m in ('numba', 'rerun', 'cyclonedds', 'rosbags', 'rclpy', 'matplotlib', 'dask') if m in sys.modules]\n"
+        "names = ('numba', 'rerun', 'cyclonedds', 'rosbags', 'rclpy', 'matplotlib', 'dask')\n"
+        "heavy = [m for m in names if m in sys.modules]\n"
         "print(','.join(heavy))\n"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True)
     assert done.stdout.strip() == ""
+
+
+def test_kernel_output_rows_are_the_channel_table() -> None:
+    """The numba kernel writes rows by constants; they must name the channels of the contract."""
+    from gear_rig_sim.model import dynamics as dyn
+    from gear_rig_sim.model.signals import CHANNELS, INDEX
+
+    rows = {
+        "t": dyn.OUT_T, "accel_x": dyn.OUT_ACC_X, "accel_y": dyn.OUT_ACC_Y, "accel_t": dyn.OUT_ACC_T,
+        "accel_r": dyn.OUT_ACC_R, "pressure_angle": dyn.OUT_ALPHA, "contact_ratio": dyn.OUT_MP,
+        "mesh_deformation": dyn.OUT_DELTA, "mesh_stiffness": dyn.OUT_KM, "mesh_force": dyn.OUT_FORCE,
+        "contact_state": dyn.OUT_CONTACT,
+    }
+    for i, name in enumerate(("x1", "y1", "theta1", "x2", "y2", "theta2")):
+        rows[name] = dyn.OUT_Q + i
+        rows["d" + name] = dyn.OUT_V + i
+    assert rows == {name: INDEX[name] for name in rows}
+    assert set(CHANNELS[: dyn.N_OUT]) == set(rows)  # every kernel row is named, none twice
+
+
+def test_the_kernel_runs_as_plain_python_and_agrees(tmp_path: Path) -> None:
+    """``NUMBA_DISABLE_JIT=1`` (coverage, debugging) runs the same kernels in the interpreter."""
+    import os
+
+    import numpy as np
+
+    from gear_rig_sim.model.params import default_params
+    from gear_rig_sim.model.simulator import Simulator
+
+    out = tmp_path / "plain.npy"
+    code = (
+        "import numpy as np\n"
+        "from gear_rig_sim.model.params import default_params\n"
+        "from gear_rig_sim.model.simulator import Simulator\n"
+        f"np.save({str(out)!r}, Simulator(default_params()).advance(40).data)\n"
+    )
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    subprocess.run([sys.executable, "-c", code], env=env, check=True, timeout=300, cwd=PACKAGE.parent)
+    compiled = Simulator(default_params()).advance(40).data
+    np.testing.assert_allclose(np.load(out), compiled, rtol=1e-9, atol=1e-12)

@@ -52,7 +52,8 @@ def test_simulate_npz_with_dt_and_rate(tmp_path: Path) -> None:
 BAD = [
     (["--set", "pinion.mass=-1"], "pinion.mass: must be positive"),
     (["--set", "gear.bearing_stiffnes=1e6"], "gear.bearing_stiffnes: unknown parameter"),
-    (["--set", "mesh.center_distance=0.04"], "mesh.center_distance: 0.04 m is not larger than the sum of the base radii"),
+    (["--set", "mesh.center_distance=0.04"],
+     "mesh.center_distance: 0.04 m is not larger than the sum of the base radii"),
     (["--set", "pinion.addendum_radius=0.01"], "pinion.addendum_radius: 0.01 m must exceed the base radius"),
     (["--dt", "0"], "integrator.dt: must be positive"),
     (["--dt=-1e-6"], "integrator.dt: must be positive"),

@@ -9,8 +9,8 @@ import pytest
 
 from gear_rig_sim.errors import ConfigError, SimulationError
 from gear_rig_sim.model.params import default_params
-from gear_rig_sim.paper.reference import ReferenceModel, reference_trajectory
 from gear_rig_sim.model.simulator import Simulator
+from gear_rig_sim.paper.reference import ReferenceModel, reference_trajectory
 
 
 @pytest.mark.parametrize("model", ["new", "previous", "torsional"])

@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gear_rig_sim.recording.dataset import load
 from gear_rig_sim.model.params import load_params
 from gear_rig_sim.model.simulator import Simulator
+from gear_rig_sim.recording.dataset import load
 from gear_rig_sim.sweeps.runs import run_one
 from gear_rig_sim.sweeps.sweep import load_scenario
 

@@ -14,9 +14,9 @@ from gear_rig_sim.errors import ConfigError
 from gear_rig_sim.model.faults import unbalance_response
 from gear_rig_sim.model.mesh import mesh_cycle, mesh_phase
 from gear_rig_sim.model.params import load_params
-from gear_rig_sim.paper.reference import ReferenceModel, reference_trajectory
 from gear_rig_sim.model.signals import CHANNELS
 from gear_rig_sim.model.simulator import SampleBlock, Simulator
+from gear_rig_sim.paper.reference import ReferenceModel, reference_trajectory
 
 #: SHA-256 of the 22 contract channels of 0.02 s runs of the model before issue 7 (commit
 #: ba0f5cd, x86-64): with every fault off, the output must stay identical bit for bit.
@@ -80,7 +80,9 @@ def healthy_and_cracked() -> tuple[SampleBlock, SampleBlock]:
     return healthy, cracked
 
 
-def test_cracked_tooth_shows_once_per_revolution_at_its_angle(healthy_and_cracked: tuple[SampleBlock, SampleBlock]) -> None:
+def test_cracked_tooth_shows_once_per_revolution_at_its_angle(
+    healthy_and_cracked: tuple[SampleBlock, SampleBlock],
+) -> None:
     healthy, cracked = (b.data[:, b.t >= 0.2] for b in healthy_and_cracked)
     period = healthy_and_cracked[0].sample_period
     residual = tacho_tsa(SampleBlock(cracked, period), "accel_t") - tacho_tsa(SampleBlock(healthy, period), "accel_t")
@@ -93,7 +95,9 @@ def test_cracked_tooth_shows_once_per_revolution_at_its_angle(healthy_and_cracke
     assert per_tooth.max() > 0.5 * np.sqrt(np.mean(tacho_tsa(SampleBlock(healthy, period), "accel_t") ** 2))
 
 
-def test_cracked_tooth_gives_sidebands_at_the_rotation_frequency(healthy_and_cracked: tuple[SampleBlock, SampleBlock]) -> None:
+def test_cracked_tooth_gives_sidebands_at_the_rotation_frequency(
+    healthy_and_cracked: tuple[SampleBlock, SampleBlock],
+) -> None:
     healthy, cracked = healthy_and_cracked
     f_rot = float(np.mean(healthy.column("dtheta1")[healthy.t >= 0.2])) / (2 * math.pi)
     f_mesh = 20 * f_rot

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from matplotlib.path import Path
 
-from gear_rig_sim.viewer import gear_profile as gp
 from gear_rig_sim.model.params import default_params, nominal_contact_ratio
+from gear_rig_sim.viewer import gear_profile as gp
 
 
 @pytest.fixture(scope="module")
@@ -125,7 +125,10 @@ def _drive_flank_on_line_of_action(geometry: gp.PairGeometry, centre_angle: floa
     flank = tooth[tooth[:, 1] > 0]  # the flank at positive angles leads when the pinion turns CCW
     flank = flank[flank[:, 0] > wheel.base_radius * 1.0001]
     points = np.column_stack(
-        (flank[:, 0] * np.cos(flank[:, 1] + centre_angle + theta1), flank[:, 0] * np.sin(flank[:, 1] + centre_angle + theta1))
+        (
+            flank[:, 0] * np.cos(flank[:, 1] + centre_angle + theta1),
+            flank[:, 0] * np.sin(flank[:, 1] + centre_angle + theta1),
+        )
     )
     lines = gp.mesh_lines(geometry, (0.0, 0.0), (geometry.center_distance, 0.0))
     t1, t2 = lines.tangent_pinion[0], lines.tangent_gear[0]
@@ -140,7 +143,8 @@ def _drive_flank_on_line_of_action(geometry: gp.PairGeometry, centre_angle: floa
 def test_model_tooth_numbers_enter_contact_at_their_mesh_cycle(geometry: gp.PairGeometry) -> None:
     p = geometry.pinion
     alpha = geometry.pressure_angle
-    s_start = geometry.center_distance * math.sin(alpha) - math.sqrt(geometry.gear.addendum_radius**2 - geometry.gear.base_radius**2)
+    gear = geometry.gear
+    s_start = geometry.center_distance * math.sin(alpha) - math.sqrt(gear.addendum_radius**2 - gear.base_radius**2)
     for n in (0, 1, 7):
         pinion_angle, gear_angle = gp.model_tooth_angles(geometry, n)
         theta1 = n * p.angular_pitch  # start of mesh cycle n

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from gear_rig_sim.ros import messages as m
 from gear_rig_sim.model.signals import CHANNELS, INDEX, N_CHANNELS
+from gear_rig_sim.ros import messages as m
 
 
 def _block(n: int = 7, t0: float = 0.25, period: float = 2e-5) -> np.ndarray:
@@ -128,7 +128,9 @@ class _Struct:
 def test_from_fields_reads_any_struct_like_value() -> None:
     stamp = _Struct(sec=3, nanosec=5)
     status = _Struct(level=b"\x01", name="n", message="m", hardware_id="h", values=[_Struct(key="k", value="v")])
-    msg = m.from_fields(_Struct(header=_Struct(stamp=stamp, frame_id="f"), status=[status]), "diagnostic_msgs/msg/DiagnosticArray")
+    msg = m.from_fields(
+        _Struct(header=_Struct(stamp=stamp, frame_id="f"), status=[status]), "diagnostic_msgs/msg/DiagnosticArray"
+    )
     assert msg.status[0].level == 1 and msg.status[0].values[0].key == "k"
     assert msg.header.stamp.nanosec == 5
     imu = m.from_fields(m.imu_msg(1.0, 2.0, 3.0, 4.0), "sensor_msgs/msg/Imu")

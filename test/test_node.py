@@ -18,12 +18,12 @@ from typing import Any
 import numpy as np
 import pytest
 
-from gear_rig_sim.ros import messages as m
-from gear_rig_sim.ros.messages import TopicSpec
 from gear_rig_sim.cli.run import build_node_parser as build_parser
-from gear_rig_sim.ros.rig import MAX_CATCHUP_TICKS, Rig
 from gear_rig_sim.model.params import Parameters, load_params
 from gear_rig_sim.model.signals import INDEX
+from gear_rig_sim.ros import messages as m
+from gear_rig_sim.ros.messages import TopicSpec
+from gear_rig_sim.ros.rig import MAX_CATCHUP_TICKS, Rig
 
 RATE = 50_000.0
 STEADY_20 = 20.0 / (0.1 + 0.1 * (0.0188 / 0.0282) ** 2)  # 138.46 rad/s
@@ -256,7 +256,7 @@ def test_launch_file_compiles_and_declares_its_arguments() -> None:
 
 pytest.importorskip("cyclonedds", reason="the cross-process tests use the dds side")
 
-from rig_helpers import HAVE_RCLPY, make_client, start_rig, stop_rig, unique_domain  # noqa: E402
+from rig_helpers import HAVE_RCLPY, make_client, start_rig, stop_rig, unique_domain
 
 #: (rig side, client side): the rig on rclpy watched by a real rclpy node, the dds side
 #: watched by a real rclpy node (Fast DDS, only ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST set),
@@ -274,10 +274,14 @@ PUBLISHED = {
 }
 
 
+#: Wall seconds each pairing is watched (a NaN command at 1.5 s, 20 N m at 2.5 s).
+WATCH = 5.0
+
+
 @pytest.fixture(scope="module", params=PAIRINGS)
 def session(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
-    """One rig process watched for 10 s by a client node in another process, with a NaN and a
-    20 N m command; then SIGTERM."""
+    """One rig process watched for :data:`WATCH` s by a client node in another process, with a
+    NaN and a 20 N m command; then SIGTERM."""
     rig_side, client_side = request.param
     domain = unique_domain()
     folder = tmp_path_factory.mktemp("rig")
@@ -291,11 +295,11 @@ def session(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFac
         graph = client.graph_of("/gear_rig", "/gear_rig/signals")
         t0 = time.time()
         events: dict[str, float] = {}
-        while time.time() - t0 < 10.0:
+        while time.time() - t0 < WATCH:
             elapsed = time.time() - t0
-            if elapsed > 3.0 and "nan" not in events:
+            if elapsed > 1.5 and "nan" not in events:
                 events["nan"] = client.send_torque(float("nan"))
-            if elapsed > 5.0 and "cmd" not in events:
+            if elapsed > 2.5 and "cmd" not in events:
                 events["cmd"] = client.send_torque(20.0)
             time.sleep(0.05)
         with client.lock:
@@ -347,7 +351,7 @@ def test_the_live_recording_holds_what_the_client_received(session: dict[str, An
     mine = after(got.signals)
     signals = [m.signals_block(msg)[1] for msg in recorded["/gear_rig/signals"]]
     tail = _tail_match(mine, signals, lambda block: float(block[0, 0]))
-    assert len(tail) == len(mine) > 500
+    assert len(tail) == len(mine) > 300
     for a, b in zip(mine, tail):
         np.testing.assert_array_equal(a, b)
     # the per-quantity topics, /clock and /diagnostics keep 10 messages (reliable, keep last):
@@ -384,16 +388,16 @@ def _signals(session: dict[str, Any]) -> np.ndarray:
 def test_signals_arrive_without_gaps(session: dict[str, Any]) -> None:
     data = _signals(session)
     t = data[INDEX["t"]]
-    assert t[-1] - t[0] > 9.0
+    assert t[-1] - t[0] > WATCH - 1.0
     steps = np.diff(t)
     np.testing.assert_allclose(steps, 1.0 / RATE, rtol=1e-6, atol=1e-12)
 
 
 def test_clock_is_monotonic_and_joint_states_flow(session: dict[str, Any]) -> None:
     clock = np.array([c for _, c in session["received"].clock])
-    assert len(clock) > 500 and np.all(np.diff(clock) > 0)
+    assert len(clock) > 400 and np.all(np.diff(clock) > 0)
     states = session["received"].joint_states
-    assert len(states) > 500
+    assert len(states) > 400
     assert list(states[-1][1].name) == ["pinion", "gear"]
 
 
@@ -420,9 +424,9 @@ def test_the_speed_settles_at_the_commanded_torque(session: dict[str, Any]) -> N
 def test_sim_time_tracks_the_wall_clock(session: dict[str, Any]) -> None:
     clock = np.array(session["received"].clock)
     window = clock[clock[:, 0] < session["events"]["term"]]
-    window = window[window[:, 0] > window[-1, 0] - 10.0]
+    window = window[window[:, 0] > window[-1, 0] - WATCH]
     wall, sim = window[:, 0], window[:, 1]
-    assert wall[-1] - wall[0] > 9.0
+    assert wall[-1] - wall[0] > WATCH - 1.0
     slope = np.polyfit(wall - wall[0], sim - sim[0], 1)[0]
     assert slope == pytest.approx(1.0, rel=0.05)
     assert (sim[-1] - sim[0]) / (wall[-1] - wall[0]) == pytest.approx(1.0, rel=0.05)

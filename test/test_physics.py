@@ -3,6 +3,7 @@ the time step, and long runs."""
 
 from __future__ import annotations
 
+import itertools
 import math
 from fractions import Fraction
 
@@ -10,8 +11,8 @@ import numpy as np
 import pytest
 
 from gear_rig_sim.model.params import default_params
-from gear_rig_sim.paper.reference import ReferenceModel
 from gear_rig_sim.model.simulator import SampleBlock, Simulator, steady_speed
+from gear_rig_sim.paper.reference import ReferenceModel
 
 P = default_params()
 R1, R2 = P.pinion.base_radius, P.gear.base_radius
@@ -34,7 +35,7 @@ def gradients(block: SampleBlock, model: str = "new") -> np.ndarray:
 
 
 def test_steady_speed_is_torque_over_torsional_damping(steady: SampleBlock) -> None:
-    assert OMEGA == pytest.approx(311.538, rel=1e-5) and steady_speed(P, 45.0) == OMEGA
+    assert pytest.approx(311.538, rel=1e-5) == OMEGA and steady_speed(P, 45.0) == OMEGA
     assert steady.column("dtheta1").mean() == pytest.approx(OMEGA, rel=5e-3)
     assert steady.column("dtheta2").mean() == pytest.approx(-OMEGA * R1 / R2, rel=5e-3)
 
@@ -81,7 +82,8 @@ def energy_terms(p, block: SampleBlock, model: str) -> tuple[np.ndarray, np.ndar
     grad = np.array([ref.gradient(q[:, i]) for i in range(len(block))]).T
     kin = 0.5 * (p.pinion.mass * (v[0] ** 2 + v[1] ** 2) + p.pinion.inertia * v[2] ** 2
                  + p.gear.mass * (v[3] ** 2 + v[4] ** 2) + p.gear.inertia * v[5] ** 2)
-    pot = 0.5 * (p.pinion.bearing_stiffness * (q[0] ** 2 + q[1] ** 2) + p.gear.bearing_stiffness * (q[3] ** 2 + q[4] ** 2)
+    pot = 0.5 * (
+        p.pinion.bearing_stiffness * (q[0] ** 2 + q[1] ** 2) + p.gear.bearing_stiffness * (q[3] ** 2 + q[4] ** 2)
                  + block.column("mesh_stiffness") * delta**2)
     diss = (p.pinion.radial_damping * (v[0] ** 2 + v[1] ** 2) + p.gear.radial_damping * (v[3] ** 2 + v[4] ** 2)
             + p.pinion.torsional_damping * v[2] ** 2 + p.gear.torsional_damping * v[5] ** 2
@@ -112,8 +114,8 @@ def delta_trace(dt: float, duration: float, **overrides: float) -> np.ndarray:
 def test_second_order_convergence_with_smooth_stiffness() -> None:
     smooth = {"mesh.stiffness_one_pair": 1e8, "mesh.stiffness_two_pair": 1e8}
     traces = [delta_trace(dt, 0.005, **smooth) for dt in (4e-6, 2e-6, 1e-6, 5e-7)]
-    errors = [np.abs(a - b).max() for a, b in zip(traces, traces[1:])]
-    orders = [math.log2(e1 / e2) for e1, e2 in zip(errors, errors[1:])]
+    errors = [np.abs(a - b).max() for a, b in itertools.pairwise(traces)]
+    orders = [math.log2(e1 / e2) for e1, e2 in itertools.pairwise(errors)]
     assert all(1.9 < order < 2.1 for order in orders), orders
 
 
@@ -127,7 +129,7 @@ def test_default_step_against_a_hundred_times_finer_one() -> None:
     errors = [rms(delta_trace(dt, 0.02) - fine) / rms(fine) for dt in (1e-6, 5e-7, 2.5e-7)]
     assert errors[0] < 1e-2
     # Still second order: the changes of contact are resolved inside the steps.
-    assert all(3.2 < e1 / e2 < 4.8 for e1, e2 in zip(errors, errors[1:])), errors
+    assert all(3.2 < e1 / e2 < 4.8 for e1, e2 in itertools.pairwise(errors)), errors
 
 
 def test_mesh_deformation_exact_after_1e7_rad() -> None:

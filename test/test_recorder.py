@@ -20,9 +20,18 @@ from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
 
 from gear_rig_sim import __version__
-
-from gear_rig_sim.recording import dataset
 from gear_rig_sim.errors import DatasetError, RecorderError
+from gear_rig_sim.model.params import load_params
+from gear_rig_sim.model.signals import CHANNELS
+from gear_rig_sim.model.simulator import Simulator
+from gear_rig_sim.recording import dataset
+from gear_rig_sim.recording.recorder import (
+    METADATA_NAME,
+    NS_PER_S,
+    Recorder,
+    record_simulation,
+    resolve_topic,
+)
 from gear_rig_sim.ros.messages import (
     TOPICS,
     TYPESTORE,
@@ -33,16 +42,6 @@ from gear_rig_sim.ros.messages import (
     joint_state_msg,
     signals_msg,
 )
-from gear_rig_sim.model.params import load_params
-from gear_rig_sim.recording.recorder import (
-    METADATA_NAME,
-    NS_PER_S,
-    Recorder,
-    record_simulation,
-    resolve_topic,
-)
-from gear_rig_sim.model.signals import CHANNELS
-from gear_rig_sim.model.simulator import Simulator
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "config" / "gear_rig.yaml"
@@ -55,9 +54,11 @@ def _sample_messages() -> list[tuple[str, str, object]]:
         ("/gear_rig/signals", "std_msgs/msg/Float64MultiArray", signals_msg(data)),
         ("/gear_rig/pressure_angle", "std_msgs/msg/Float64", float64_msg(0.3207)),
         ("/gear_rig/accel", "sensor_msgs/msg/Imu", imu_msg(0.25, 1.5, -2.5, 178.0)),
-        ("/gear_rig/joint_states", "sensor_msgs/msg/JointState", joint_state_msg(0.25, (1.0, -0.6), (178.0, -118.0), (45.0, -66.0))),
+        ("/gear_rig/joint_states", "sensor_msgs/msg/JointState",
+         joint_state_msg(0.25, (1.0, -0.6), (178.0, -118.0), (45.0, -66.0))),
         ("/clock", "rosgraph_msgs/msg/Clock", clock_msg(0.25)),
-        ("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", diagnostics_msg(0.25, 0, "ok", {"real_time_factor": 1.0})),
+        ("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray",
+         diagnostics_msg(0.25, 0, "ok", {"real_time_factor": 1.0})),
     ]
 
 
@@ -96,7 +97,7 @@ def test_mcap_ros2_decoder_reads_every_message(tmp_path: Path) -> None:
         decoded = list(reader.iter_decoded_messages(log_time_order=False))
     assert len(decoded) == len(written)
     by_topic = {}
-    for schema, channel, message, value in decoded:
+    for _schema, channel, message, value in decoded:
         by_topic[channel.topic] = value
         assert message.log_time == message.publish_time
     assert by_topic["/gear_rig/pressure_angle"].data == pytest.approx(0.3207)

@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gear_rig_sim.paper import reproduce as rp
 from gear_rig_sim.cli.main import main
+from gear_rig_sim.paper import reproduce as rp
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "reproduction.md"
 #: Quick (80 ms, dt = 1e-6 s) against full (200 ms, dt = 1e-9 s): absolute tolerances.

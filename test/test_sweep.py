@@ -14,9 +14,9 @@ from pathlib import Path
 
 import pytest
 
-from gear_rig_sim.recording import dataset
 from gear_rig_sim.errors import ConfigError
 from gear_rig_sim.model.params import load_params
+from gear_rig_sim.recording import dataset
 from gear_rig_sim.sweeps.runs import DONE, FAILED, INTERRUPTED
 from gear_rig_sim.sweeps.sweep import (
     MANIFEST_CSV,

@@ -25,12 +25,12 @@ fsspec = pytest.importorskip("fsspec")
 
 import dask
 
-from gear_rig_sim.recording import dataset
 from gear_rig_sim.cli.main import main
-from gear_rig_sim.sweeps.dask_executor import LOOPBACK, WARM_UP_PLUGIN, DaskExecutor
 from gear_rig_sim.errors import ConfigError
-from gear_rig_sim.sweeps.storage import PARTIAL_GLOB
+from gear_rig_sim.recording import dataset
+from gear_rig_sim.sweeps.dask_executor import LOOPBACK, WARM_UP_PLUGIN, DaskExecutor
 from gear_rig_sim.sweeps.runs import DONE, FAILED
+from gear_rig_sim.sweeps.storage import PARTIAL_GLOB
 from gear_rig_sim.sweeps.sweep import MANIFEST_JSON, read_manifest, run_sweep
 
 TIMING = {"wall_time"}
@@ -216,7 +216,11 @@ def _raise_killed() -> None:
 
 
 def test_fsspec_outputs_memory_and_file_urls(tmp_path: Path) -> None:
-    scenario = _scenario(tmp_path, "name: url\nduration: 0.02\nset: {output.sample_rate: 10000.0}\nruns: [{name: a}, {name: b, set: {mesh.damping: 0.0}}]\n")
+    scenario = _scenario(
+        tmp_path,
+        "name: url\nduration: 0.02\nset: {output.sample_rate: 10000.0}\n"
+        "runs: [{name: a}, {name: b, set: {mesh.damping: 0.0}}]\n",
+    )
     url = "memory://gear_rig_sim_test/sweep"
     in_process = DaskExecutor(workers=1, processes=False)  # memory:// is per process
     result = run_sweep(scenario, url, executor=in_process, progress=None)
@@ -249,7 +253,9 @@ def test_executor_choice_is_checked(tmp_path: Path) -> None:
 def test_cli_sweep_on_an_existing_scheduler(tmp_path: Path, cluster: Any, capsys: pytest.CaptureFixture[str]) -> None:
     scenario = _scenario(tmp_path, "name: cli\nduration: 0.01\nset: {output.sample_rate: 10000.0}\nruns: [{name: a}]\n")
     out = tmp_path / "out"
-    code = main(["sweep", str(scenario), "--out", str(out), "--executor", "dask", "--scheduler", cluster.scheduler_address])
+    code = main(
+        ["sweep", str(scenario), "--out", str(out), "--executor", "dask", "--scheduler", cluster.scheduler_address]
+    )
     assert code == 0 and (out / "a.mcap").exists()
     with pytest.raises(SystemExit) as exit_info:
         main(["sweep", str(scenario), "--out", str(out), "--executor", "nope"])

@@ -18,9 +18,9 @@ from cyclonedds.builtin import BuiltinDataReader, BuiltinTopicDcpsParticipant, B
 from cyclonedds.domain import DomainParticipant
 from cyclonedds.qos import Policy
 
+from gear_rig_sim.model.signals import N_CHANNELS
 from gear_rig_sim.ros import messages as m
 from gear_rig_sim.ros.messages import TOPICS, TYPESTORE, TopicSpec
-from gear_rig_sim.model.signals import N_CHANNELS
 from gear_rig_sim.ros.transport import dds
 from gear_rig_sim.ros.transport.base import resolve_backend, resolve_topic
 from gear_rig_sim.ros.transport.discovery import (
@@ -211,7 +211,7 @@ def test_publish_subscribe_in_process(pair: tuple[dds.DdsTransport, dds.DdsTrans
     while not got and time.monotonic() < deadline:
         pub.publish(m.signals_msg(data))
         _spin_until(client, lambda: bool(got), 0.2)
-    names, block = m.signals_block(got[0])
+    _names, block = m.signals_block(got[0])
     np.testing.assert_array_equal(block, data)
     while not commands and time.monotonic() < deadline:
         cmd_pub.publish(m.float64_msg(20.0))
@@ -260,11 +260,14 @@ def test_graph_sees_ros_names_types_and_hashes(pair: tuple[dds.DdsTransport, dds
 
 def test_a_second_domain_config_in_one_process_is_refused(pair: tuple[dds.DdsTransport, dds.DdsTransport]) -> None:
     with pytest.raises(dds.TransportError, match="another configuration"):
-        dds.DdsTransport("other", ros_domain_id=DOMAIN, config=loopback_config().replace("<Domain>", "<Domain><General/>", 1))
+        other = loopback_config().replace("<Domain>", "<Domain><General/>", 1)
+        dds.DdsTransport("other", ros_domain_id=DOMAIN, config=other)
     assert isinstance(pair[0].participant, DomainParticipant)
 
 
-def test_fast_path_interoperates_with_cyclonedds_own_serializer(pair: tuple[dds.DdsTransport, dds.DdsTransport]) -> None:
+def test_fast_path_interoperates_with_cyclonedds_own_serializer(
+    pair: tuple[dds.DdsTransport, dds.DdsTransport],
+) -> None:
     """Our writer -> a plain cyclonedds reader of the IDL struct, and the reverse."""
     from cyclonedds.pub import DataWriter
     from cyclonedds.sub import DataReader

@@ -24,10 +24,11 @@ from typing import Any
 
 import numpy as np
 import pytest
-
 from rig_helpers import HAVE_RCLPY, ROOT, RclpyClient, rig_env, start_rig, stop_rig, unique_domain
 
-pytestmark = pytest.mark.skipif(not HAVE_RCLPY, reason="the ROS 2 Jazzy wheels (setup.py extra 'ros') are not installed")
+pytestmark = pytest.mark.skipif(
+    not HAVE_RCLPY, reason="the ROS 2 Jazzy wheels (setup.py extra 'ros') are not installed"
+)
 
 STEADY_20 = 20.0 / (0.1 + 0.1 * (0.0188 / 0.0282) ** 2)  # 138.46 rad/s
 
@@ -62,7 +63,7 @@ def rig(tmp_path_factory: pytest.TempPathFactory) -> Any:
 
 
 def test_namespace_and_start_overrides(rig: Any) -> None:
-    proc, client, params, _ = rig
+    _proc, client, params, _ = rig
     graph = client.graph_of("/lab/gear_rig", "/lab/gear_rig/signals")
     assert "/lab/gear_rig" in graph and "/lab/gear_rig/signals" in graph["/lab/gear_rig"]
     value = client.call(params.get_parameters(["load.drive_torque", "initial.state", "pinion.teeth"]))
@@ -208,7 +209,8 @@ def test_rclpy_side_type_checks_against_rclpy_sources(tmp_path: Path) -> None:
         encoding="utf-8",
     )
     result = subprocess.run(
-        [sys.executable, "-m", "mypy", "--config-file", str(ini), "gear_rig_sim/ros/transport/rclpy_backend.py", str(bad)],
+        [sys.executable, "-m", "mypy", "--config-file", str(ini), "gear_rig_sim/ros/transport/rclpy_backend.py",
+         str(bad)],
         cwd=ROOT, capture_output=True, text=True, timeout=300, check=False,
     )
     lines = [line for line in result.stdout.splitlines() if ": error:" in line]

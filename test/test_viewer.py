@@ -9,13 +9,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gear_rig_sim.viewer import sink as viewer
 from gear_rig_sim.model.params import default_params
 from gear_rig_sim.model.signals import INDEX
 from gear_rig_sim.model.simulator import SampleBlock, Simulator
+from gear_rig_sim.viewer import sink as viewer
 
 rerun = pytest.importorskip("rerun")
-from rerun.chunk import RrdReader  # noqa: E402
+from rerun.chunk import RrdReader
 
 
 # ---------------------------------------------------------------------------------- modes
@@ -270,11 +270,13 @@ def test_simulate_command_saves_a_recording(tmp_path: Path, capsys: pytest.Captu
     from gear_rig_sim.cli import main as cli
 
     rrd = tmp_path / "run.rrd"
-    assert cli.main(["simulate", "--duration", "0.05", "--out", str(tmp_path / "run.npz"), "--rerun", f"save:{rrd}"]) == 0
+    args = ["simulate", "--duration", "0.05", "--out", str(tmp_path / "run.npz"), "--rerun", f"save:{rrd}"]
+    assert cli.main(args) == 0
     data = viewer.read_rrd(rrd)
     assert {spec.entity for spec in viewer.SERIES} <= set(data)
     assert len(data[viewer.PINION][viewer.TIMELINE]) == 3  # frames at 0, 1/60 and 2/60 s
-    assert cli.main(["simulate", "--duration", "0.05", "--out", str(tmp_path / "b.npz"), "--rerun", "save:run.csv"]) == 2
+    args = ["simulate", "--duration", "0.05", "--out", str(tmp_path / "b.npz"), "--rerun", "save:run.csv"]
+    assert cli.main(args) == 2
     assert "must end in .rrd" in capsys.readouterr().err
 
 

@@ -26,7 +26,8 @@ def add_config_options(parser: argparse.ArgumentParser) -> None:
 
 def add_rerun_option(parser: argparse.ArgumentParser) -> None:
     """``--rerun MODE``."""
-    parser.add_argument("--rerun", metavar="MODE", help="stream to Rerun: spawn | save:FILE.rrd | connect[:URL] (default: off)")
+    parser.add_argument("--rerun", metavar="MODE",
+        help="stream to Rerun: spawn | save:FILE.rrd | connect[:URL] (default: off)")
 
 
 def resolve_params(args: argparse.Namespace) -> Parameters:

@@ -9,7 +9,7 @@ from pathlib import Path
 from gear_rig_sim.errors import ConfigError
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction) -> None:
     """The ``reproduce`` subcommand."""
     rep = sub.add_parser("reproduce", help="regenerate the paper's figures 5-15 (PNG) and their key numbers")
     rep.add_argument("--out", type=Path, required=True, help="output folder (created if missing)")

@@ -12,7 +12,7 @@ import logging
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 from gear_rig_sim.cli.options import (
     add_config_options,
@@ -45,14 +45,15 @@ def add_run_options(parser: argparse.ArgumentParser, default_backend: str) -> No
                         help="middleware: rclpy, Cyclone DDS with ROS 2 naming, or auto (rclpy where "
                         "importable) (default: %(default)s)")
     add_config_options(parser)
-    parser.add_argument("--duration", type=float, metavar="S", help="stop after S simulated seconds (default: until SIGINT/SIGTERM)")
+    parser.add_argument("--duration", type=float, metavar="S",
+        help="stop after S simulated seconds (default: until SIGINT/SIGTERM)")
     parser.add_argument("--record", metavar="FILE.mcap", help="record every topic to a rosbag2-compatible MCAP file")
     add_rerun_option(parser)
     parser.set_defaults(handler=run_command, ros_args=[])
     parser.epilog = ROS_ARGS_HELP
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction) -> None:
     """The ``run`` subcommand."""
     run = sub.add_parser("run", help="the real-time rig: ROS 2 topics, optional recording and viewer")
     add_run_options(run, default_backend="auto")
@@ -61,7 +62,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
 class RosLogFormatter(logging.Formatter):
     """rclpy's console format, ``[INFO] [1700000000.123456] [gear_rig]: text``, for the dds side."""
 
-    LEVELS = {"WARNING": "WARN", "CRITICAL": "FATAL"}
+    LEVELS: ClassVar[dict[str, str]] = {"WARNING": "WARN", "CRITICAL": "FATAL"}
 
     def format(self, record: logging.LogRecord) -> str:
         level = self.LEVELS.get(record.levelname, record.levelname)

@@ -13,7 +13,7 @@ from gear_rig_sim.errors import ConfigError
 from gear_rig_sim.model.params import MODELS
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction) -> None:
     """The ``simulate`` subcommand (DESIGN.md contract)."""
     sim = sub.add_parser("simulate", help="batch run as fast as the CPU allows, to CSV, NPZ or MCAP")
     sim.add_argument("--model", choices=MODELS, help="model (default: the config's, 'new')")
@@ -22,8 +22,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     sim.add_argument("--sample-rate", type=float, help="output sample rate, Hz (output.sample_rate)")
     add_config_options(sim)
     sim.add_argument("--out", type=Path, required=True, help="output file: .csv, .npz or .mcap")
-    sim.add_argument("--overwrite", action="store_true", help="replace an existing .csv/.npz (MCAP files are never overwritten)")
-    sim.add_argument("--label", action="append", default=[], metavar="KEY=VALUE", help="a label stored in the MCAP metadata (repeatable)")
+    sim.add_argument("--overwrite", action="store_true",
+        help="replace an existing .csv/.npz (MCAP files are never overwritten)")
+    sim.add_argument("--label", action="append", default=[], metavar="KEY=VALUE",
+        help="a label stored in the MCAP metadata (repeatable)")
     add_rerun_option(sim)
     sim.add_argument("--quiet", action="store_true", help="no progress bar")
     sim.set_defaults(handler=simulate)

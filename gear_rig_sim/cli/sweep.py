@@ -8,15 +8,18 @@ from pathlib import Path
 from gear_rig_sim.errors import ConfigError
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction) -> None:
     """The ``sweep`` subcommand."""
     sweep = sub.add_parser("sweep", help="a scenario's runs in parallel, one MCAP each, with a manifest")
     sweep.add_argument("scenario", type=Path, help="scenario file (YAML), e.g. config/scenarios/damping.yaml")
-    sweep.add_argument("--out", required=True, help="output folder or fsspec URL, e.g. s3://bucket/runs (resumed if it holds a manifest)")
+    sweep.add_argument("--out", required=True,
+        help="output folder or fsspec URL, e.g. s3://bucket/runs (resumed if it holds a manifest)")
     sweep.add_argument("--workers", type=int, help="worker processes (default: one per core)")
     sweep.add_argument("--executor", choices=("local", "dask"), default="local",
                        help="local: processes on this machine (default); dask: a dask.distributed cluster")
-    sweep.add_argument("--scheduler", metavar="ADDRESS", help="with --executor dask: an existing scheduler, e.g. tcp://10.0.0.5:8786 (default: a LocalCluster on 127.0.0.1)")
+    sweep.add_argument("--scheduler", metavar="ADDRESS",
+        help="with --executor dask: an existing scheduler, e.g. tcp://10.0.0.5:8786 "
+        "(default: a LocalCluster on 127.0.0.1)")
     sweep.set_defaults(handler=sweep_command)
 
 

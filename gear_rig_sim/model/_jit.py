@@ -8,8 +8,8 @@ Set ``NUMBA_DISABLE_JIT=1`` to run the kernels as plain Python (slow; for covera
 numba keys its on-disk cache on the file of the decorated function only, so an edit to an
 inlined helper in another module (mesh.py, geometry.py, faults.py …) would leave a stale
 kernel in the cache. Unless ``NUMBA_CACHE_DIR`` is set, the cache therefore lives in a folder
-named after a digest of the package's sources (under ``$XDG_CACHE_HOME`` or ``~/.cache``):
-any change of the sources compiles afresh, once.
+named after a digest of the model's sources (``model/``, all that the kernels inline; under
+``$XDG_CACHE_HOME`` or ``~/.cache``): any change of those sources compiles afresh, once.
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ def _use_source_keyed_cache() -> None:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError:
         return  # numba's own default (beside the sources) still works
-    numba.config.CACHE_DIR = str(folder)
+    numba.config.CACHE_DIR = str(folder)  # type: ignore[attr-defined]  # set at import from the environment
 
 
 _use_source_keyed_cache()

@@ -16,19 +16,20 @@ and δ, ∂δ/∂q come from :mod:`gear_rig_sim.model.geometry` (new: eq. 5; pre
 torsional: eqs. 37-38, where only the θ rows remain).
 
 Newmark's method (β, γ; average acceleration β = 1/4, γ = 1/2 by default) makes each step an
-implicit equation for a_{n+1}, solved by a modified Newton iteration: the tangent is
-M + γΔt C + βΔt² K with C, K the bearing and mesh terms (block diagonal plus the rank-one mesh
-term, inverted by Sherman-Morrison), frozen at the predictor. The mesh stiffness of a step is
-the square wave's value in the phase the step sweeps (contact ratio at the predicted state);
-a step that would cross a change of contact is split at the predicted crossing, where the
-acceleration is re-solved with the new stiffness (q and q̇ are continuous, q̈ jumps), so the
-switch is neither moved to a step boundary nor smeared over a step (that first-order error alone gave about 1 % RMS in δ at
-Δt = 1e-6 s against Δt = 1e-8 s). The stiffness is held through the iteration, so the square
-wave cannot make it chatter. The iteration stops when Hairer's estimate of the remaining error,
-θ/(1-θ)·|Δa| with θ the contraction rate, is below the tolerance; as in Hairer & Wanner's
-RADAU5, a first correction is accepted on the rate measured earlier (re-measured at least
-every RATE_CHECK_INTERVAL steps), so a step usually costs one residual evaluation (relative to the accelerations,
-translations and rotations apart, with a floor of 1 m/s² or 1 rad/s²).
+implicit equation for a_{n+1}, solved by a modified Newton iteration: the tangent is M + γΔt C +
+βΔt² K with C, K the bearing and mesh terms (block diagonal plus the rank-one mesh term,
+inverted by Sherman-Morrison), frozen at the predictor. The mesh stiffness of a step is the
+square wave's value in the phase the step sweeps (contact ratio at the predicted state); a step
+that would cross a change of contact is split at the predicted crossing, where the acceleration
+is re-solved with the new stiffness (q and q̇ are continuous, q̈ jumps), so the switch is
+neither moved to a step boundary nor smeared over a step (that first-order error alone gave
+about 1 % RMS in δ at Δt = 1e-6 s against Δt = 1e-8 s). The stiffness is held through the
+iteration, so the square wave cannot make it chatter. The iteration stops when Hairer's estimate
+of the remaining error, θ/(1-θ)·|Δa| with θ the contraction rate, is below the tolerance; as in
+Hairer & Wanner's RADAU5, a first correction is accepted on the rate measured earlier
+(re-measured at least every RATE_CHECK_INTERVAL steps), so a step usually costs one residual
+evaluation (relative to the accelerations, translations and rotations apart, with a floor of 1
+m/s² or 1 rad/s²).
 
 Long runs: θ1 and θ2 are kept as compensated (Kahan) sums hi + lo, and the rotational part of
 δ, u = R1 θ1 + R2 θ2, is integrated from the increments, so δ keeps full precision however
@@ -54,7 +55,7 @@ from gear_rig_sim.model.faults import DRIVE_FLANK, SEPARATED, contact_force, fau
 from gear_rig_sim.model.geometry import contact_ratio, mesh_geometry
 from gear_rig_sim.model.mesh import crossing_fraction, mesh_cycle, mesh_phase, mesh_stiffness, phase_at
 
-# --- constants vector (SI; C_PHASE = N1/2π cycles per rad, C_INV_PB = 1/p_b) -------------------------------------------------------------
+# --- constants vector (SI; C_PHASE = N1/2π cycles per rad, C_INV_PB = 1/p_b) ----------------------
 (
     C_M1, C_I1, C_E1, C_K1, C_C1, C_CT1, C_R1, C_PHASE,
     C_M2, C_I2, C_E2, C_K2, C_C2, C_CT2, C_R2, C_TEETH2,
@@ -206,7 +207,7 @@ def newmark_steps(st, c, model, torque, dt, n_steps):  # type: ignore[no-untyped
             qx1, qy1 = x1 + h0 + bdt2 * b0, y1 + h1 + bdt2 * b1
             qx2, qy2 = x2 + h3 + bdt2 * b3, y2 + h4 + bdt2 * b4
             dth1, dth2 = h2 + bdt2 * b2, h5 + bdt2 * b5
-            delta, gx, gy, cos_a, sin_a, ell = mesh_geometry(
+            delta, gx, gy, _cos_a, _sin_a, ell = mesh_geometry(
                 model, qx1, qy1, qx2, qy2, u0 + r1 * dth1 + r2 * dth2, d, rb, cos_a0, sin_a0
             )
             if not math.isfinite(ell):
@@ -246,7 +247,7 @@ def newmark_steps(st, c, model, torque, dt, n_steps):  # type: ignore[no-untyped
                     qx1, qy1 = x1 + h0 + bdt2 * b0, y1 + h1 + bdt2 * b1
                     qx2, qy2 = x2 + h3 + bdt2 * b3, y2 + h4 + bdt2 * b4
                     dth1, dth2 = h2 + bdt2 * b2, h5 + bdt2 * b5
-                    delta, gx, gy, cos_a, sin_a, ell = mesh_geometry(
+                    delta, gx, gy, _cos_a, _sin_a, ell = mesh_geometry(
                         model, qx1, qy1, qx2, qy2, u0 + r1 * dth1 + r2 * dth2, d, rb, cos_a0, sin_a0
                     )
                     if not math.isfinite(ell):

@@ -148,4 +148,4 @@ def unbalance_response(params: Parameters, q: np.ndarray, omega: float, wheel: s
     body, row = (p, 0) if wheel == "pinion" else (g, 3)
     load = np.zeros(6, dtype=complex)
     load[row : row + 2] = body.mass * body.eccentricity * omega**2 * np.array([1.0, -1.0j if omega > 0 else 1.0j])
-    return np.linalg.solve(stiff - omega**2 * mass + 1j * abs(omega) * damp, load)  # type: ignore[no-any-return]
+    return np.linalg.solve(stiff - omega**2 * mass + 1j * abs(omega) * damp, load)

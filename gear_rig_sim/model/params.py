@@ -55,7 +55,9 @@ SCHEMA: dict[str, Spec] = {
     "gear.mass": Spec(0.1765, "kg", f"mass m2 ({_TABLE})", "positive"),
     "pinion.inertia": Spec(1.39e-5, "kg m^2", f"mass moment of inertia I1 ({_TABLE})", "positive"),
     "gear.inertia": Spec(7.01e-5, "kg m^2", f"mass moment of inertia I2 ({_TABLE})", "positive"),
-    "pinion.eccentricity": Spec(0.0, "m", "mass-centre eccentricity eps1 (eq. 1; not given in the paper)", "nonnegative"),
+    "pinion.eccentricity": Spec(
+        0.0, "m", "mass-centre eccentricity eps1 (eq. 1; not given in the paper)", "nonnegative"
+    ),
     "gear.eccentricity": Spec(0.0, "m", "mass-centre eccentricity eps2 (eq. 1; not given in the paper)", "nonnegative"),
     "pinion.bearing_stiffness": Spec(1.0e6, "N/m", f"bearing stiffness k1 ({_TABLE})", "positive"),
     "gear.bearing_stiffness": Spec(1.0e6, "N/m", f"bearing stiffness k2 ({_TABLE})", "positive"),
@@ -86,21 +88,37 @@ SCHEMA: dict[str, Spec] = {
     "fault.type": Spec("none", "", "tooth fault: none | crack | chip | pitting (docs/faults.md)", "choice"),
     "fault.wheel": Spec("pinion", "", "wheel carrying the faulty tooth: pinion | gear", "choice"),
     "fault.tooth": Spec(0, "", "index of the faulty tooth (tooth n meshes in mesh cycles n, n+N, ...)", "int>=0"),
-    "fault.severity": Spec(0.0, "", "crack: depth as a fraction of the depth that reaches the centre line; chip: lost fraction of the face width", "fraction"),
-    "fault.profile_error": Spec(0.0, "m", "pitting/wear: material removed from the faulty flank along the line of action (e of eq. 5)", "nonnegative"),
-    "backlash.enabled": Spec(False, "", "contact loss: no tensile mesh force, back-flank contact beyond the backlash", "bool"),
+    "fault.severity": Spec(
+        0.0, "", "crack: depth as a fraction of the depth that reaches the centre line; "
+        "chip: lost fraction of the face width", "fraction",
+    ),
+    "fault.profile_error": Spec(
+        0.0, "m", "pitting/wear: material removed from the faulty flank along the line of action (e of eq. 5)",
+        "nonnegative",
+    ),
+    "backlash.enabled": Spec(
+        False, "", "contact loss: no tensile mesh force, back-flank contact beyond the backlash", "bool"
+    ),
     "backlash.width": Spec(1.0e-4, "m", "circumferential backlash along the line of action", "nonnegative"),
     "sensor.noise_density": Spec(0.0, "m/s^2/sqrt(Hz)", "accelerometer white-noise density (one-sided)", "nonnegative"),
     "sensor.seed": Spec(0, "", "seed of the noise generator (numpy PCG64)", "int>=0"),
-    "sensor.oversampling": Spec(1, "", "internal samples per output sample; > 1 adds an anti-alias FIR and decimation", "int>=1"),
-    "profile.type": Spec("none", "", "drive-torque profile: none | step | ramp (gear_rig_sim.model.profiles)", "choice"),
+    "sensor.oversampling": Spec(
+        1, "", "internal samples per output sample; > 1 adds an anti-alias FIR and decimation", "int>=1"
+    ),
+    "profile.type": Spec(
+        "none", "", "drive-torque profile: none | step | ramp (gear_rig_sim.model.profiles)", "choice"
+    ),
     "profile.start": Spec(0.0, "s", "time at which the step or ramp begins", "nonnegative"),
     "profile.duration": Spec(0.1, "s", "length of the ramp", "positive"),
     "profile.torque": Spec(45.0, "N m", "drive torque after the step or ramp", "finite"),
-    "tooth.face_width": Spec(0.01, "m", "face width L (not in the paper; used by the tooth-stiffness model)", "positive"),
+    "tooth.face_width": Spec(
+        0.01, "m", "face width L (not in the paper; used by the tooth-stiffness model)", "positive"
+    ),
     "tooth.youngs_modulus": Spec(2.1e11, "Pa", "Young's modulus E (paper section 4, case 2)", "positive"),
     "tooth.poisson_ratio": Spec(0.3, "", "Poisson's ratio nu (steel)", "fraction"),
-    "tooth.rim_ratio": Spec(2.0, "", "root radius over bore radius, h_f of Sainsot's fillet-foundation fit", "positive"),
+    "tooth.rim_ratio": Spec(
+        2.0, "", "root radius over bore radius, h_f of Sainsot's fillet-foundation fit", "positive"
+    ),
 }
 
 _CHOICES = {"model": MODELS, "initial.state": INITIAL_STATES, "fault.type": FAULT_TYPES, "fault.wheel": FAULT_WHEELS,
@@ -396,7 +414,9 @@ def _check_physics(p: Parameters) -> None:
         )
     wheel_teeth = p.pinion.teeth if p.fault.wheel == "pinion" else p.gear.teeth
     if p.fault.tooth >= wheel_teeth:
-        raise ConfigError("fault.tooth", f"{p.fault.tooth} is not a tooth of the {p.fault.wheel} (0 to {wheel_teeth - 1})")
+        raise ConfigError(
+            "fault.tooth", f"{p.fault.tooth} is not a tooth of the {p.fault.wheel} (0 to {wheel_teeth - 1})"
+        )
 
 
 def from_flat(values: Mapping[str, Any]) -> Parameters:
@@ -409,7 +429,7 @@ def from_flat(values: Mapping[str, Any]) -> Parameters:
         section, _, name = key.partition(".")
         if name:
             sections.setdefault(section, {})[name] = value
-    built = {
+    built: dict[str, Any] = {
         "pinion": GearBody(**sections["pinion"]),
         "gear": GearBody(**sections["gear"]),
         "mesh": Mesh(**sections["mesh"]),

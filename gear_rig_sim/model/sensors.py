@@ -40,7 +40,8 @@ def anti_alias_taps(oversampling: int) -> np.ndarray:
     length = 2 * oversampling * FILTER_DELAY + 1
     k = np.arange(length) - (length - 1) / 2
     taps = np.sinc(2.0 * CUTOFF / oversampling * k) * np.blackman(length)
-    return taps / taps.sum()
+    normalized: np.ndarray = taps / taps.sum()
+    return normalized
 
 
 class SensorChain:

@@ -67,12 +67,14 @@ class SampleBlock:
     @property
     def t(self) -> np.ndarray:
         """Sample times, s."""
-        return self.data[0]
+        times: np.ndarray = self.data[0]
+        return times
 
     def column(self, name: str) -> np.ndarray:
         """One channel's samples (a view)."""
         try:
-            return self.data[INDEX[name]]
+            row: np.ndarray = self.data[INDEX[name]]
+            return row
         except KeyError:
             raise KeyError(f"no channel {name!r}; channels: {', '.join(CHANNELS)}") from None
 

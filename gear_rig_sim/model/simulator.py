@@ -14,8 +14,8 @@ from fractions import Fraction
 
 import numpy as np
 
-from gear_rig_sim.model import dynamics as dyn
 from gear_rig_sim.errors import ConfigError, SimulationError
+from gear_rig_sim.model import dynamics as dyn
 from gear_rig_sim.model.faults import fault_terms
 from gear_rig_sim.model.geometry import MODEL_CODES, TORSIONAL, mesh_geometry, path_of_addenda
 from gear_rig_sim.model.params import MODELS, Parameters

@@ -64,9 +64,9 @@ class ReferenceModel:
         x1, y1, t1, x2, y2, t2 = q
         rot = self.r1 * t1 + self.r2 * t2
         if self.model == "torsional":
-            return rot
+            return float(rot)
         alpha, psi = self.angles(q)
-        return (x2 - x1) * math.sin(alpha - psi) + (y2 - y1) * math.cos(alpha - psi) + rot
+        return float((x2 - x1) * math.sin(alpha - psi) + (y2 - y1) * math.cos(alpha - psi) + rot)
 
     def gradient(self, q: np.ndarray) -> np.ndarray:
         """∂δ/∂q from eqs. 19-26 (new), 31-36 (previous) or 37-38 (torsional)."""
@@ -152,7 +152,7 @@ class ReferenceModel:
         if not inside:
             return 1.0
         edge = min(inside) if p1 > p0 else max(inside)
-        return (edge - p0) / (p1 - p0)
+        return float((edge - p0) / (p1 - p0))
 
     # --- eqs. 27-28 ----------------------------------------------------------------------
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
@@ -204,10 +204,13 @@ class ReferenceModel:
     def residual(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, mesh: MeshTerms, torque: float) -> np.ndarray:
         """M(q) a + N(q, v) - f (eqs. 27-28)."""
         f = np.array([0.0, 0.0, torque, 0.0, 0.0, 0.0])
-        return self.mass_matrix(q) @ a + self.internal_force(q, v, mesh) - f
+        out: np.ndarray = self.mass_matrix(q) @ a + self.internal_force(q, v, mesh) - f
+        return out
 
 
-def _newmark_part(model: ReferenceModel, s: ReferenceState, torque: float, dt: float, mesh: MeshTerms) -> ReferenceState:
+def _newmark_part(
+    model: ReferenceModel, s: ReferenceState, torque: float, dt: float, mesh: MeshTerms
+) -> ReferenceState:
     """One Newmark step of ``dt`` with the mesh terms held at ``mesh``: Newton iteration
     on a finite-difference Jacobian of the whole residual (6×6, formed once per step)."""
     beta, gamma = model.p.integrator.beta, model.p.integrator.gamma

@@ -14,6 +14,7 @@ matplotlib is imported only when a figure is drawn (Agg backend).
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
@@ -24,9 +25,9 @@ from typing import Any
 import numpy as np
 
 from gear_rig_sim.model.params import Parameters, default_params, nominal_contact_ratio
-from gear_rig_sim.progress import ProgressBar
-from gear_rig_sim.paper.reference import ReferenceModel
 from gear_rig_sim.model.simulator import SampleBlock, Simulator, steady_speed
+from gear_rig_sim.paper.reference import ReferenceModel
+from gear_rig_sim.progress import ProgressBar
 
 Numbers = dict[str, float]
 Overrides = tuple[tuple[str, float], ...]
@@ -155,7 +156,7 @@ def contact_zones(block: SampleBlock, teeth: int, mask: np.ndarray) -> tuple[flo
     starts = _crossings(t, phase - np.floor(phase[0]), np.arange(1.0, np.floor(phase[-1] - phase[0]) + 1.0))
     changes = _crossings(t, phase - np.floor(phase[0]) - width, np.arange(0.0, np.floor(phase[-1] - phase[0]) + 1.0))
     t1, t2 = [], []
-    for a, b in zip(starts[:-1], starts[1:]):
+    for a, b in itertools.pairwise(starts):
         inside = changes[(changes > a) & (changes < b)]
         if len(inside) == 1:
             t1.append(inside[0] - a)
@@ -233,7 +234,8 @@ def _kb_name(stiffness: float) -> str:
 
 def umezawa_torque(params: Parameters) -> float:
     """Drive torque (N m) whose steady speed is 1700 rev/min: M = ω (ct1 + ct2 (R1/R2)²)."""
-    return UMEZAWA_RPM * 2.0 * math.pi / 60.0 * params.load.drive_torque / steady_speed(params, params.load.drive_torque)
+    torque = params.load.drive_torque
+    return UMEZAWA_RPM * 2.0 * math.pi / 60.0 * torque / steady_speed(params, torque)
 
 
 def figure_5(runs: RunCache, out: Path | None) -> Numbers:
@@ -555,12 +557,12 @@ def _spread(values: Iterable[float]) -> float:
 
 def _increasing(values: Iterable[float]) -> bool:
     v = list(values)
-    return all(a < b for a, b in zip(v, v[1:]))
+    return all(a < b for a, b in itertools.pairwise(v))
 
 
 def _decreasing(values: Iterable[float]) -> bool:
     v = list(values)
-    return all(a > b for a, b in zip(v, v[1:]))
+    return all(a > b for a, b in itertools.pairwise(v))
 
 
 def conclusions(n: Numbers) -> list[Verdict]:

@@ -31,9 +31,9 @@ from mcap.records import Channel, Message, Metadata
 from mcap.stream_reader import StreamReader
 
 from gear_rig_sim.errors import DatasetError
-from gear_rig_sim.ros.messages import TOPICS, TYPESTORE, signals_block
 from gear_rig_sim.model.params import Parameters, from_flat
 from gear_rig_sim.recording.recorder import METADATA_NAME, parse_run_metadata
+from gear_rig_sim.ros.messages import TOPICS, TYPESTORE, signals_block
 
 SIGNALS_TYPE = TOPICS["signals"].msgtype
 #: The rig's ``~/signals`` topic: any namespace, this last name.

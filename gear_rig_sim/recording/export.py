@@ -16,8 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from gear_rig_sim.model.signals import CHANNELS
-from gear_rig_sim.model.signals import SampleBlock
+from gear_rig_sim.model.signals import CHANNELS, SampleBlock
 
 TABULAR_SUFFIXES = (".csv", ".npz")
 
@@ -44,6 +43,5 @@ def write_csv(path: Path, block: SampleBlock) -> None:
 def write_npz(path: Path, block: SampleBlock, metadata: dict[str, Any]) -> None:
     """One array per channel (keys = :data:`CHANNELS`) plus ``metadata`` as a JSON string."""
     arrays = {name: block.data[i] for i, name in enumerate(CHANNELS)}
-    with atomic_path(path) as tmp:
-        with open(tmp, "wb") as fh:
-            np.savez_compressed(fh, **arrays, metadata=np.array(json.dumps(metadata)))
+    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+        np.savez_compressed(fh, **arrays, metadata=np.array(json.dumps(metadata)))

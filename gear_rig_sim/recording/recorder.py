@@ -47,8 +47,9 @@ import yaml
 
 from gear_rig_sim import __version__
 from gear_rig_sim.errors import RecorderError
+from gear_rig_sim.model.params import SCHEMA, Parameters
+from gear_rig_sim.model.signals import CHANNELS, INDEX
 from gear_rig_sim.recording.mcapfile import ZSTD_LEVEL, McapFileWriter
-from gear_rig_sim.ros.schedule import MessageSchedule, Outgoing, stamp_ns
 from gear_rig_sim.ros.messages import (
     NODE_NAME,
     OK,
@@ -57,8 +58,7 @@ from gear_rig_sim.ros.messages import (
     QosProfile,
     diagnostics_msg,
 )
-from gear_rig_sim.model.params import SCHEMA, Parameters
-from gear_rig_sim.model.signals import CHANNELS, INDEX
+from gear_rig_sim.ros.schedule import MessageSchedule, Outgoing, stamp_ns
 
 NS_PER_S = 1_000_000_000
 
@@ -154,7 +154,7 @@ def _decode_value(text: str) -> Any:
 
 
 def _yaml(value: Any) -> str:
-    return yaml.safe_dump(value, sort_keys=False, default_flow_style=False)
+    return str(yaml.safe_dump(value, sort_keys=False, default_flow_style=False))
 
 
 @dataclass(frozen=True)
@@ -360,7 +360,7 @@ class Recorder:
         handle = channel if isinstance(channel, Channel) else self.channel(channel)
         try:
             data = TYPESTORE.serialize_cdr(message, handle.msgtype)
-        except Exception as exc:  # noqa: BLE001 - the serializer raises many kinds
+        except Exception as exc:  # the serializer raises many kinds
             raise RecorderError(
                 f"{self.path}: cannot serialize a {type(message).__name__} as {handle.msgtype} "
                 f"on {handle.topic} ({exc})"
@@ -382,7 +382,7 @@ class Recorder:
                 raise RecorderError(f"{self.path}: negative log time {log} ns on {handle.topic}")
             try:
                 data = TYPESTORE.serialize_cdr(message, handle.msgtype)
-            except Exception as exc:  # noqa: BLE001 - the serializer raises many kinds
+            except Exception as exc:  # the serializer raises many kinds
                 raise RecorderError(
                     f"{self.path}: cannot serialize a {type(message).__name__} as "
                     f"{handle.msgtype} on {handle.topic} ({exc})"
@@ -595,8 +595,11 @@ def _spec_qos(qos: QosProfile) -> list[dict[str, Any]]:
 class _Block(Protocol):
     """What :meth:`BlockRecorder.write` needs of a sample block."""
 
-    data: np.ndarray
-    sample_period: float
+    @property
+    def data(self) -> np.ndarray: ...
+
+    @property
+    def sample_period(self) -> float: ...
 
 
 class BlockRecorder:
@@ -727,8 +730,8 @@ class BlockRecorder:
         entries: list[tuple[Channel, object, int]] = []
         for a, b in zip([0, *cuts], [*cuts, n]):
             tick: list[tuple[Channel, object, int]] = []
-            for col in np.flatnonzero(index[a:b] % self.diagnostics_every == 0):
-                col = a + int(col)
+            for offset in np.flatnonzero(index[a:b] % self.diagnostics_every == 0):
+                col = a + int(offset)
                 t = float(data[INDEX["t"], col])
                 tick.append((h["diagnostics"], self._diagnostics(t, samples + col), stamp_ns(t)))
             tick.extend((h[m.key], m.msg, m.stamp) for m in self._schedule.messages(data[:, a:b], first + a, torque))

@@ -8,17 +8,17 @@ one :meth:`Simulator.advance` call, and publishes the block's messages
 ``rig.publish_rate`` grid of simulated time, ``~/signals`` with every sample once, ``/clock``).
 The same messages go to the recorder (a :class:`MessageSink`), so a live recording holds
 exactly what subscribers were sent; the block goes to the other sinks (the viewer).
-``/diagnostics`` goes out about once a second of wall time, to subscribers and recorder alike. If the CPU cannot keep up, a tick advances at most
-:data:`MAX_CATCHUP_TICKS` ticks' worth of samples, the rig falls behind and ``/diagnostics``
-says so (lag, overruns, WARN level).
+``/diagnostics`` goes out about once a second of wall time, to subscribers and recorder alike.
+If the CPU cannot keep up, a tick advances at most :data:`MAX_CATCHUP_TICKS` ticks' worth of
+samples, the rig falls behind and ``/diagnostics`` says so (lag, overruns, WARN level).
 
 ``~/torque_cmd`` (std_msgs/Float64, N m) sets the pinion drive torque: an accepted command
 runs an extra tick at once (inputs are read at the start of a tick), so the block published
-right away, the samples not computed before its arrival, already feels it; non-finite values and values beyond ``load.max_torque`` are refused with a warning and counted
-as dropped. The kernel releases the GIL; on the ``rclpy`` side commands and parameter
-services are served by the executor's thread while the timers run on the main thread, on the
-``dds`` side both run on the main thread. Refused commands are logged at most once a second,
-with their count.
+right away, the samples not computed before its arrival, already feels it; non-finite values
+and values beyond ``load.max_torque`` are refused with a warning and counted as dropped. The
+kernel releases the GIL; on the ``rclpy`` side commands and parameter services are served by
+the executor's thread while the timers run on the main thread, on the ``dds`` side both run on
+the main thread. Refused commands are logged at most once a second, with their count.
 
 The rig talks like a ROS node: a start line (node, backend, rates, sinks), every applied
 parameter change, a status line every :data:`STATUS_PERIOD` s of wall time (simulation time,
@@ -221,7 +221,8 @@ class Rig:
     def _on_parameters(self, changes: dict[str, Any]) -> str | None:
         fixed = sorted(set(changes) - set(LIVE_PARAMETERS))
         if fixed:
-            return f"{', '.join(fixed)} cannot change while the rig runs (restart it); live: {', '.join(LIVE_PARAMETERS)}"
+            live = ", ".join(LIVE_PARAMETERS)
+            return f"{', '.join(fixed)} cannot change while the rig runs (restart it); live: {live}"
         with self._lock:
             if "load.drive_torque" in changes:
                 self._pending_torque = (float(changes["load.drive_torque"]), self.transport.now())
@@ -265,7 +266,8 @@ class Rig:
         p = self.params
         node = getattr(self.transport, "node_path", f"/{msgs.NODE_NAME}")
         sinks = [
-            f"recording to {sink.path}" if hasattr(sink, "path") else f"viewer {getattr(sink, 'mode', type(sink).__name__)}"
+            f"recording to {sink.path}" if hasattr(sink, "path")
+            else f"viewer {getattr(sink, 'mode', type(sink).__name__)}"
             for sink in self._sinks
         ]
         return (
@@ -454,7 +456,7 @@ class Rig:
             for sink in self._sinks:
                 try:
                     sink.close()
-                except Exception as exc:  # one failing sink must not keep the others open
+                except Exception as exc:  # noqa: BLE001 - one failing sink must not keep the others open
                     self._log.warning(f"closing {type(sink).__name__} failed: {exc}")
             self.transport.shutdown()
         self._log.info(
@@ -466,13 +468,13 @@ class Rig:
 
 __all__ = [
     "LIVE_PARAMETERS",
-    "MessageSink",
     "MAX_CATCHUP_TICKS",
+    "STATUS_PERIOD",
+    "MessageSink",
+    "RefusalLog",
     "Rig",
     "RigStats",
     "Sink",
     "SinkFactory",
-    "RefusalLog",
-    "STATUS_PERIOD",
 ]
 

@@ -33,8 +33,8 @@ from distributed.diagnostics.plugin import WorkerPlugin
 from distributed.scheduler import KilledWorker
 
 from gear_rig_sim.errors import ConfigError
-from gear_rig_sim.sweeps.storage import Location
 from gear_rig_sim.sweeps.runs import FAILED, Row, RunSpec, manifest_row, run_at, warm_up
+from gear_rig_sim.sweeps.storage import Location
 
 #: LocalCluster options that keep the scheduler, the workers and their HTTP servers (the
 #: scheduler's health and metrics routes; the dashboard if bokeh is installed) on 127.0.0.1.
@@ -123,7 +123,9 @@ class DaskExecutor:
         """The scheduler's address."""
         if self.client is None:
             raise RuntimeError("DaskExecutor is not started (use 'with')")
-        return str(self.client.scheduler.address)
+        scheduler = self.client.scheduler
+        assert scheduler is not None, "a started client has a scheduler"
+        return str(scheduler.address)
 
     def _submit(self, spec: RunSpec, location: Location, attempt: int, lost: str = "") -> Future:
         """Submit one attempt of a run; ``lost`` says why earlier attempts were lost."""

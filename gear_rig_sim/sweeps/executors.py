@@ -18,16 +18,15 @@ from __future__ import annotations
 import importlib
 import multiprocessing
 import signal
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
-from collections.abc import Callable, Iterator, Sequence
 from types import TracebackType
 from typing import Protocol, runtime_checkable
 
 from gear_rig_sim.errors import ConfigError
-from gear_rig_sim.sweeps.storage import Location
 from gear_rig_sim.sweeps.runs import FAILED, Row, RunSpec, manifest_row, run_at, warm_up
-
+from gear_rig_sim.sweeps.storage import Location
 
 
 @runtime_checkable
@@ -134,12 +133,13 @@ class LocalExecutor:
 
 def _dask(workers: int, scheduler: str | None, retries: int) -> Executor:
     try:  # by name, as the transports are: the dask module builds on this one
-        DaskExecutor = getattr(importlib.import_module("gear_rig_sim.sweeps.dask_executor"), "DaskExecutor")
+        DaskExecutor = importlib.import_module("gear_rig_sim.sweeps.dask_executor").DaskExecutor
     except ImportError as exc:
         raise ConfigError(
             "--executor dask", f"needs dask.distributed ({exc}); install it with pip install 'gear_rig_sim[dask]'"
         ) from None
-    return DaskExecutor(scheduler=scheduler, workers=workers, retries=retries)
+    made: Executor = DaskExecutor(scheduler=scheduler, workers=workers, retries=retries)
+    return made
 
 
 #: Executor name → factory(workers, scheduler, retries).

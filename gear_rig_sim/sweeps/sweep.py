@@ -121,7 +121,8 @@ def load_scenario(path: str | Path) -> Scenario:
         raise ConfigError(str(path), "a scenario file must hold a mapping")
     unknown = set(map(str, tree)) - _SCENARIO_KEYS
     if unknown:
-        raise ConfigError(f"{path}: {sorted(unknown)[0]}", f"unknown scenario key; valid: {', '.join(sorted(_SCENARIO_KEYS))}")
+        valid = ", ".join(sorted(_SCENARIO_KEYS))
+        raise ConfigError(f"{path}: {sorted(unknown)[0]}", f"unknown scenario key; valid: {valid}")
     name = str(tree.get("name") or path.stem)
     base_text = tree.get("base")
     base = str((path.parent / str(base_text)).resolve()) if base_text else None
@@ -283,7 +284,10 @@ def run_sweep(
         old = previous.get(spec.name)
         final = out.exists(spec.file)
         if final and (old is None or old.get("key") == spec.key):
-            row = old if old is not None and old.get("status") == DONE else manifest_row(spec, DONE, "complete file found on resume")
+            if old is not None and old.get("status") == DONE:
+                row = old
+            else:
+                row = manifest_row(spec, DONE, "complete file found on resume")
             result.rows.append(row)
             result.skipped += 1
             continue

@@ -62,7 +62,8 @@ CLEARANCE_FACTOR = 0.25
 def involute(phi: ArrayLike) -> FloatArray:
     """The involute function ``inv φ = tan φ − φ`` (φ in rad)."""
     phi = np.asarray(phi, dtype=np.float64)
-    return np.tan(phi) - phi
+    out: FloatArray = np.tan(phi) - phi
+    return out
 
 
 @dataclass(frozen=True)
@@ -149,7 +150,8 @@ def pair_geometry(params: Parameters) -> PairGeometry:
     return PairGeometry(
         pinion=_wheel(p, d * p.base_radius / total, root_p, alpha0, 0.0, backlash),
         gear=_wheel(
-            g, d * g.base_radius / total, root_g, alpha0, math.pi + math.pi / g.teeth + backlash / (2 * g.base_radius), backlash
+            g, d * g.base_radius / total, root_g, alpha0,
+            math.pi + math.pi / g.teeth + backlash / (2 * g.base_radius), backlash,
         ),
         center_distance=d,
         base_pitch=params.mesh.base_pitch,
@@ -171,7 +173,9 @@ def tooth_outline(wheel: WheelGeometry, flank_points: int = 10, tip_points: int 
     rb, ra, rf = wheel.base_radius, wheel.addendum_radius, wheel.root_radius
     start = max(rb, rf)
     # Sample the involute uniformly in roll angle (denser where it curves most, near R_b).
-    roll = np.linspace(math.sqrt(max(start * start - rb * rb, 0.0)) / rb, math.sqrt(ra * ra - rb * rb) / rb, flank_points)
+    roll = np.linspace(
+        math.sqrt(max(start * start - rb * rb, 0.0)) / rb, math.sqrt(ra * ra - rb * rb) / rb, flank_points
+    )
     r_flank = rb * np.sqrt(1.0 + roll * roll)
     beta = wheel.base_half_angle - (roll - np.arctan(roll))
     if rf < rb:
@@ -212,7 +216,8 @@ def place(points: ArrayLike, center: ArrayLike, angle: float) -> FloatArray:
     pts = np.asarray(points, dtype=np.float64)
     c, s = math.cos(angle), math.sin(angle)
     rot = np.array([[c, -s], [s, c]])
-    return pts @ rot.T + np.asarray(center, dtype=np.float64)
+    out: FloatArray = pts @ rot.T + np.asarray(center, dtype=np.float64)
+    return out
 
 
 def model_tooth_angles(geometry: PairGeometry, tooth: int) -> tuple[float, float]:

@@ -51,10 +51,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from gear_rig_sim.viewer import gear_profile as gp
 from gear_rig_sim.errors import GearRigError
 from gear_rig_sim.model.params import Parameters
 from gear_rig_sim.model.signals import INDEX
+from gear_rig_sim.viewer import gear_profile as gp
 
 if TYPE_CHECKING:
     import rerun.blueprint as rrb
@@ -315,7 +315,9 @@ def _extrema_kernel() -> Any:
     return _compiled[0]
 
 
-def bucket_extrema(data: np.ndarray, rows: np.ndarray, bucket: int, used: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+def bucket_extrema(
+    data: np.ndarray, rows: np.ndarray, bucket: int, used: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Min/max decimation: per row and bucket, the indices of the smallest and largest sample.
 
     Args:
@@ -353,7 +355,9 @@ def blueprint(params: Parameters, displacement_scale: float, plot_window: float 
     )
 
     def plot(name: str, origin: str) -> rrb.TimeSeriesView:
-        return rrb.TimeSeriesView(origin=origin, name=name, time_ranges=window, plot_legend=rrb.PlotLegend(visible=True))
+        return rrb.TimeSeriesView(
+            origin=origin, name=name, time_ranges=window, plot_legend=rrb.PlotLegend(visible=True)
+        )
 
     # The view's frame has y down (the scene flips it), so "above the gears" is negative y here.
     gears = rrb.Spatial2DView(
@@ -431,7 +435,9 @@ class RerunSink:
         recording_id: str | None = None,
         background: bool = True,
     ) -> None:
-        checked = (("display_rate", display_rate), ("frame_rate", frame_rate), ("latency", latency), ("max_batch", max_batch))
+        checked = (
+            ("display_rate", display_rate), ("frame_rate", frame_rate), ("latency", latency), ("max_batch", max_batch)
+        )
         for name, value in checked:
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f"{name} must be positive and finite (got {value!r})")
@@ -498,7 +504,9 @@ class RerunSink:
         for path, wheel, color in ((PINION, geo.pinion, _PINION_COLOR), (GEAR, geo.gear, _GEAR_COLOR)):
             rec.log(
                 f"{path}/outline",
-                rr.LineStrips2D([gp.wheel_outline(wheel)], colors=[color], radii=rr.Radius.ui_points(1.5), draw_order=30.0),
+                rr.LineStrips2D(
+                    [gp.wheel_outline(wheel)], colors=[color], radii=rr.Radius.ui_points(1.5), draw_order=30.0
+                ),
                 static=True,
             )
             circles = [gp.circle(r) for r in (wheel.base_radius, wheel.addendum_radius, wheel.root_radius)]
@@ -526,7 +534,9 @@ class RerunSink:
         d = self.geometry.center_distance
         rec.log(
             f"{SCENE}/nominal_centres",
-            rr.Points2D([[0.0, 0.0], [d, 0.0]], colors=[(255, 255, 255)], radii=rr.Radius.ui_points(2.5), labels=["O1", "O2"]),
+            rr.Points2D(
+                [[0.0, 0.0], [d, 0.0]], colors=[(255, 255, 255)], radii=rr.Radius.ui_points(2.5), labels=["O1", "O2"]
+            ),
             static=True,
         )
         rec.log(
@@ -534,7 +544,9 @@ class RerunSink:
             rr.Arrows2D.from_fields(colors=[_DISPLACEMENT_COLOR], radii=rr.Radius.ui_points(1.5), draw_order=40.0),
             static=True,
         )
-        rec.log(f"{SCENE}/line_of_centres", rr.LineStrips2D.from_fields(colors=[(120, 120, 120)], radii=thin), static=True)
+        rec.log(
+            f"{SCENE}/line_of_centres", rr.LineStrips2D.from_fields(colors=[(120, 120, 120)], radii=thin), static=True
+        )
         rec.log(
             f"{SCENE}/line_of_action",
             rr.LineStrips2D.from_fields(colors=[_ACTION_COLOR], radii=rr.Radius.ui_points(1.25), draw_order=20.0),
@@ -552,7 +564,9 @@ class RerunSink:
         )
         rec.log(
             f"{SCENE}/pitch_point",
-            rr.Points2D.from_fields(colors=[(255, 255, 255)], radii=rr.Radius.ui_points(2.5), labels=["P"], draw_order=26.0),
+            rr.Points2D.from_fields(
+                colors=[(255, 255, 255)], radii=rr.Radius.ui_points(2.5), labels=["P"], draw_order=26.0
+            ),
             static=True,
         )
         above = 1.3 * self.geometry.gear.addendum_radius
@@ -573,7 +587,8 @@ class RerunSink:
             (geo.pinion, PINION, pinion_angle) if fault.wheel == "pinion" else (geo.gear, GEAR, gear_angle)
         )
         tooth = gp.tooth_outline(wheel)
-        outline = np.column_stack((tooth[:, 0] * np.cos(tooth[:, 1] + angle), tooth[:, 0] * np.sin(tooth[:, 1] + angle)))
+        radius, polar = tooth[:, 0], tooth[:, 1] + angle
+        outline = np.column_stack((radius * np.cos(polar), radius * np.sin(polar)))
         if fault.type == "pitting":
             detail = f"{fault.profile_error * 1e6:.0f} µm profile error"
         else:
@@ -667,7 +682,7 @@ class RerunSink:
         picked = data[_SERIES_ROWS[:, None, None], index]
         self._series.append((data[INDEX["t"]][index], picked, keep))
         self._waiting += used
-        return used
+        return int(used)
 
     def frame_indices(self, t: np.ndarray) -> np.ndarray:
         """Indices of the samples that start a new frame (frame k at t ≥ k / frame_rate)."""
@@ -684,7 +699,8 @@ class RerunSink:
             self._frames.append(data[:, picked])
 
     def _maybe_send(self) -> None:
-        if self._waiting * self.params.sample_period >= self.max_batch or time.monotonic() - self._last_send >= self.latency:
+        waited = time.monotonic() - self._last_send
+        if self._waiting * self.params.sample_period >= self.max_batch or waited >= self.latency:
             self._send()
 
     def _send(self) -> None:
@@ -710,7 +726,7 @@ class RerunSink:
                     return
                 if self._error is None:
                     self._send_batch(*batch)
-            except Exception as exc:  # handed to the caller's thread by _raise_worker_error
+            except Exception as exc:  # noqa: BLE001 - handed to the caller's thread by _raise_worker_error
                 self._error = exc
             finally:
                 self._queue.task_done()
@@ -768,7 +784,8 @@ class RerunSink:
                 columns=rr.Ellipses2D.columns(half_sizes=np.column_stack((radius, radius))),
             )
         rec.send_columns(
-            f"{SCENE}/line_of_centres", indexes=times, columns=rr.LineStrips2D.columns(strips=np.stack((c1, c2), axis=1))
+            f"{SCENE}/line_of_centres", indexes=times,
+            columns=rr.LineStrips2D.columns(strips=np.stack((c1, c2), axis=1)),
         )
         rec.send_columns(
             f"{SCENE}/line_of_action",
@@ -786,7 +803,9 @@ class RerunSink:
         rec.send_columns(
             f"{SCENE}/path_of_contact",
             indexes=times,
-            columns=rr.LineStrips2D.columns(strips=np.stack((lines.contact_start, lines.contact_end), axis=1), colors=colors),
+            columns=rr.LineStrips2D.columns(
+                strips=np.stack((lines.contact_start, lines.contact_end), axis=1), colors=colors
+            ),
         )
         scale = f"×{self.displacement_scale:g}"
         labels = [
@@ -861,12 +880,12 @@ __all__ = [
     "RerunSink",
     "SeriesSpec",
     "blueprint",
-    "default_displacement_scale",
     "bucket_extrema",
     "contact_states",
+    "default_displacement_scale",
     "nice_scale",
-    "rgba_u32",
     "parse_rerun_mode",
     "read_rrd",
     "rerun_mode_type",
+    "rgba_u32",
 ]

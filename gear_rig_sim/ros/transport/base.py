@@ -17,8 +17,8 @@ from collections.abc import Callable, Mapping
 from typing import Any, Protocol
 
 from gear_rig_sim.errors import TransportError
-from gear_rig_sim.ros.messages import NODE_NAME, TopicSpec
 from gear_rig_sim.model.params import Parameters
+from gear_rig_sim.ros.messages import NODE_NAME, TopicSpec
 
 Callback = Callable[[Any], None]
 
@@ -112,7 +112,7 @@ def rclpy_available() -> bool:
     try:
         importlib.import_module("rclpy.node")
         importlib.import_module("std_msgs.msg")
-    except Exception:  # a broken ROS environment fails in many ways; all mean "no"
+    except Exception:  # noqa: BLE001 - a broken ROS environment fails in many ways; all mean "no"
         return False
     return True
 
@@ -160,10 +160,10 @@ def resolve_topic(name: str, node_name: str = NODE_NAME, namespace: str = "/") -
 __all__ = [
     "BACKENDS",
     "BACKEND_CHOICES",
-    "Callback",
     "FLUSH_TIMEOUT",
-    "Logger",
     "RCL_NODE_PARAMETERS",
+    "Callback",
+    "Logger",
     "ParameterHandler",
     "Publisher",
     "Timer",

@@ -43,9 +43,15 @@ from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 
 from gear_rig_sim.errors import ConfigError, TransportError
-from gear_rig_sim.ros.messages import NODE_NAME, TYPESTORE, QosProfile, TopicSpec, from_fields, type_hash
 from gear_rig_sim.model.params import Parameters, check_names
-from gear_rig_sim.ros.transport.base import FLUSH_TIMEOUT, RCL_NODE_PARAMETERS, Callback, ParameterHandler, resolve_topic
+from gear_rig_sim.ros.messages import NODE_NAME, TYPESTORE, QosProfile, TopicSpec, from_fields, type_hash
+from gear_rig_sim.ros.transport.base import (
+    FLUSH_TIMEOUT,
+    RCL_NODE_PARAMETERS,
+    Callback,
+    ParameterHandler,
+    resolve_topic,
+)
 from gear_rig_sim.ros.transport.discovery import cyclone_config, domain_id
 from gear_rig_sim.ros.transport.ros_args import params_file_values, parse_ros_args
 from gear_rig_sim.ros.transport.timers import SteadyTimer, TimerSchedule
@@ -249,7 +255,7 @@ def _list_to_idl(values: Any, inner: tuple[int, Any]) -> list[Any]:
         return [to_idl(item, detail) for item in values]
     basetype = detail[0]
     if isinstance(values, np.ndarray):
-        return values.tolist()  # numpy scalars are not accepted by the IDL serializer
+        return list(values.tolist())  # numpy scalars are not accepted by the IDL serializer
     return [_plain(item, basetype) for item in values]
 
 

@@ -45,8 +45,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 
 from gear_rig_sim.errors import ConfigError, TransportError
-from gear_rig_sim.ros.messages import NODE_NAME, TYPESTORE, QosProfile, TopicSpec
 from gear_rig_sim.model.params import SCHEMA, Parameters, check_names, default_params, from_flat
+from gear_rig_sim.ros.messages import NODE_NAME, TYPESTORE, QosProfile, TopicSpec
 from gear_rig_sim.ros.transport.base import FLUSH_TIMEOUT, RCL_NODE_PARAMETERS, Callback, ParameterHandler
 from gear_rig_sim.ros.transport.timers import SteadyTimer, TimerSchedule
 
@@ -172,7 +172,7 @@ class RclpyTransport:
         with _stderr_held() as held:
             try:
                 rclpy.init(args=argv, context=self._context, signal_handler_options=SignalHandlerOptions.NO)
-            except Exception as exc:  # rclpy's RCLError family lives in its C extension
+            except Exception as exc:  # noqa: BLE001 - rclpy's RCLError family lives in its C extension
                 self._context.try_shutdown()
                 raise ConfigError("--ros-args", _init_error(exc)) from None
         _echo(held)
@@ -254,7 +254,7 @@ class RclpyTransport:
                 self._executor.spin_once(timeout_sec=0.1)
         except (ExternalShutdownException, ROSInterruptException):
             pass
-        except BaseException as exc:  # handed to the spinning thread, which raises it
+        except BaseException as exc:  # noqa: BLE001 - handed to the spinning thread, which raises it
             self._executor_error = exc
             self.request_stop()
 
