@@ -11,7 +11,7 @@ import threading
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from types import FrameType
-from typing import Protocol
+from typing import NoReturn, Protocol
 
 
 class Stoppable(Protocol):
@@ -62,4 +62,9 @@ def stop_on_signals(on_signal: Callable[[], None]) -> Iterator[None]:
             signal.signal(sig, old)
 
 
-__all__ = ["StopRequest", "Stoppable", "stop_on_signals"]
+def interrupt() -> NoReturn:
+    """Raise :class:`KeyboardInterrupt` (a signal handler that makes SIGTERM act as Ctrl-C)."""
+    raise KeyboardInterrupt
+
+
+__all__ = ["StopRequest", "Stoppable", "interrupt", "stop_on_signals"]

@@ -30,10 +30,10 @@ Lifecycle (rosbags' writer style): ``__init__`` validates and refuses to overwri
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import queue
-import signal
 import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -47,6 +47,7 @@ import yaml
 
 from gear_rig_sim import __version__
 from gear_rig_sim.errors import RecorderError
+from gear_rig_sim.interrupts import StopRequest, stop_on_signals
 from gear_rig_sim.model.params import SCHEMA, Parameters
 from gear_rig_sim.model.signals import CHANNELS, INDEX
 from gear_rig_sim.recording.mcapfile import ZSTD_LEVEL, McapFileWriter
@@ -802,31 +803,6 @@ class RecordResult:
     interrupted: bool  #: SIGINT/SIGTERM ended the run early (the file is still complete)
 
 
-class _StopRequest:
-    """While active, SIGINT and SIGTERM set :attr:`requested` instead of killing the process
-    (main thread only; elsewhere the handlers are left alone)."""
-
-    SIGNALS = (signal.SIGINT, signal.SIGTERM)
-
-    def __init__(self, enabled: bool) -> None:
-        self.enabled = enabled and threading.current_thread() is threading.main_thread()
-        self.requested: int | None = None
-        self._previous: dict[int, Any] = {}
-
-    def _handle(self, signum: int, frame: object) -> None:
-        self.requested = signum
-
-    def __enter__(self) -> _StopRequest:
-        if self.enabled:
-            for sig in self.SIGNALS:
-                self._previous[sig] = signal.signal(sig, self._handle)
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        for sig, handler in self._previous.items():
-            signal.signal(sig, handler)
-
-
 #: Samples per kernel call in :func:`record_simulation` (50 ms at 50 kHz): small enough that
 #: the writer thread, which overlaps the next kernel call, has little left at the end.
 BLOCK_SAMPLES = 2500
@@ -875,8 +851,9 @@ def record_simulation(
     started = time.perf_counter()
     done = 0
     try:
-        with _StopRequest(catch_signals) as stop, sink:
-            while done < total and stop.requested is None:
+        stop = StopRequest()
+        with stop_on_signals(stop.set) if catch_signals else contextlib.nullcontext(), sink:
+            while done < total and not stop.is_set():
                 n = min(step, total - done)
                 block = sim.advance(n)
                 sink.write(block, sim.torque)
@@ -889,5 +866,5 @@ def record_simulation(
         for extra in extra_sinks:
             extra.close()
     return RecordResult(
-        sink.path, done, done * sim.sample_period, time.perf_counter() - started, stop.requested is not None
+        sink.path, done, done * sim.sample_period, time.perf_counter() - started, stop.is_set()
     )

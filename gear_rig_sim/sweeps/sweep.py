@@ -39,9 +39,7 @@ import itertools
 import json
 import os
 import re
-import signal
 import sys
-import threading
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -51,6 +49,7 @@ from typing import IO, Any
 import yaml
 
 from gear_rig_sim.errors import ConfigError
+from gear_rig_sim.interrupts import interrupt, stop_on_signals
 from gear_rig_sim.sweeps.executors import Executor, make_executor
 from gear_rig_sim.sweeps.runs import COLUMNS, DONE, FAILED, INTERRUPTED, PENDING, RunSpec, manifest_row
 from gear_rig_sim.sweeps.storage import Location
@@ -219,26 +218,6 @@ def read_manifest(out: str | Path | Location) -> list[dict[str, Any]]:
     return [r for r in rows if isinstance(r, dict) and "name" in r] if isinstance(rows, list) else []
 
 
-@dataclass
-class _Stop:
-    """SIGTERM in the parent ends the sweep like Ctrl-C (KeyboardInterrupt)."""
-
-    previous: Any = None
-
-    def __enter__(self) -> _Stop:
-        if threading.current_thread() is threading.main_thread():
-            self.previous = signal.signal(signal.SIGTERM, self._raise)
-        return self
-
-    @staticmethod
-    def _raise(signum: int, frame: object) -> None:
-        raise KeyboardInterrupt
-
-    def __exit__(self, *exc: object) -> None:
-        if self.previous is not None:
-            signal.signal(signal.SIGTERM, self.previous)
-
-
 def run_sweep(
     scenario_path: str | Path,
     out_dir: str | Path,
@@ -304,7 +283,7 @@ def run_sweep(
     count = max(1, min(workers or os.cpu_count() or 1, len(todo)))
     runner = make_executor(executor, workers=count, scheduler=scheduler, retries=retries)
     try:
-        with _Stop(), runner:
+        with stop_on_signals(interrupt), runner:  # SIGTERM ends the sweep like Ctrl-C
             for row in runner.run(todo, out):
                 result.rows[position[row["name"]]] = row
                 write_manifest(out, result.rows)
