@@ -40,7 +40,6 @@ import json
 import os
 import re
 import sys
-import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -50,6 +49,7 @@ import yaml
 
 from gear_rig_sim.errors import ConfigError
 from gear_rig_sim.interrupts import interrupt, stop_on_signals
+from gear_rig_sim.progress import ProgressBar
 from gear_rig_sim.sweeps.executors import Executor, make_executor
 from gear_rig_sim.sweeps.runs import COLUMNS, DONE, FAILED, INTERRUPTED, PENDING, RunSpec, manifest_row
 from gear_rig_sim.sweeps.storage import Location
@@ -171,28 +171,6 @@ def load_scenario(path: str | Path) -> Scenario:
 # -- the sweep (parent process) --------------------------------------------------------------
 
 
-class _Progress:
-    """A one-line progress bar over runs on stderr."""
-
-    def __init__(self, title: str, total: int, stream: IO[str] | None, width: int = 30) -> None:
-        self.title, self.total, self.stream, self.width = title, total, stream, width
-        self.started = time.monotonic()
-        self.tty = bool(stream is not None and stream.isatty())
-
-    def show(self, done: int, failed: int, final: bool = False) -> None:
-        if self.stream is None:
-            return
-        filled = self.width * done // max(1, self.total)
-        bar = "#" * filled + "-" * (self.width - filled)
-        text = (
-            f"sweep {self.title} [{bar}] {done}/{self.total} runs"
-            f"{f', {failed} failed' if failed else ''}, {time.monotonic() - self.started:.0f} s"
-        )
-        end = "\n" if final or not self.tty else ""
-        self.stream.write(("\r" if self.tty else "") + text + end)
-        self.stream.flush()
-
-
 def write_manifest(out: str | Path | Location, rows: list[dict[str, Any]]) -> None:
     """Write ``manifest.json`` and ``manifest.csv`` (labels and overrides as JSON), atomically."""
     location = Location.of(out)
@@ -276,8 +254,14 @@ def run_sweep(
         todo.append(spec)
     write_manifest(out, result.rows)
     position = {row["name"]: i for i, row in enumerate(result.rows)}
-    bar = _Progress(scenario.name, len(result.rows), progress)
-    bar.show(result.skipped, 0, final=not todo)
+    total = len(result.rows)
+    bar = ProgressBar(f"sweep {scenario.name}", "runs", enabled=progress is not None, stream=progress, counts=True)
+
+    def failed() -> str:
+        count = result.count(FAILED)
+        return f", {count} failed" if count else ""
+
+    bar(result.skipped, total)
     if not todo:
         return result
     count = max(1, min(workers or os.cpu_count() or 1, len(todo)))
@@ -287,18 +271,16 @@ def run_sweep(
             for row in runner.run(todo, out):
                 result.rows[position[row["name"]]] = row
                 write_manifest(out, result.rows)
-                bar.show(len(result.rows) - result.count(PENDING), result.count(FAILED))
+                bar(total - result.count(PENDING), total, failed())
     except KeyboardInterrupt:
         out.remove_partials()
         for i, row in enumerate(result.rows):
             if row["status"] == PENDING:
                 result.rows[i] = {**row, "status": INTERRUPTED, "message": "sweep interrupted; run it again"}
         write_manifest(out, result.rows)
-        bar.show(len(result.rows) - result.count(INTERRUPTED), result.count(FAILED), final=True)
+        bar.finish(total - result.count(INTERRUPTED), total, failed())
         raise
     out.remove_partials()  # what workers that died mid-run left (their runs were redone)
-    if bar.tty:
-        bar.show(len(result.rows), result.count(FAILED), final=True)
     return result
 
 
