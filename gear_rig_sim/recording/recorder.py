@@ -58,6 +58,7 @@ from gear_rig_sim.ros.messages import (
     TYPESTORE,
     QosProfile,
     diagnostics_msg,
+    resolve_topic,
 )
 from gear_rig_sim.ros.schedule import MessageSchedule, Outgoing, stamp_ns
 
@@ -579,11 +580,6 @@ class Recorder:
 
 
 # -- the sample-block sink -----------------------------------------------------------------
-
-
-def resolve_topic(name: str, node: str = NODE_NAME) -> str:
-    """An absolute topic name: ``~/x`` is the node's private ``/<node>/x``."""
-    return f"/{node}/{name[2:]}" if name.startswith("~/") else name
 
 
 def _spec_qos(qos: QosProfile) -> list[dict[str, Any]]:

@@ -351,6 +351,17 @@ def quantity_messages(
     }
 
 
+def resolve_topic(name: str, node_name: str = NODE_NAME, namespace: str = "/") -> str:
+    """A ROS topic name made absolute: ``~/x`` -> ``/<ns>/<node>/x``, ``x`` -> ``/<ns>/x``."""
+    ns = "/" + namespace.strip("/") if namespace.strip("/") else ""
+    if name.startswith("~"):
+        rest = name[1:].lstrip("/")
+        return f"{ns}/{node_name}/{rest}" if rest else f"{ns}/{node_name}"
+    if name.startswith("/"):
+        return name
+    return f"{ns}/{name}"
+
+
 __all__ = [
     "CHANNELS_LABEL",
     "ERROR",
@@ -375,6 +386,7 @@ __all__ = [
     "imu_msg",
     "joint_state_msg",
     "quantity_messages",
+    "resolve_topic",
     "signals_block",
     "signals_msg",
     "time_msg",

@@ -18,7 +18,7 @@ from typing import Any, Protocol
 
 from gear_rig_sim.errors import TransportError
 from gear_rig_sim.model.params import Parameters
-from gear_rig_sim.ros.messages import NODE_NAME, TopicSpec
+from gear_rig_sim.ros.messages import NODE_NAME, TopicSpec, resolve_topic
 
 Callback = Callable[[Any], None]
 
@@ -144,17 +144,6 @@ def make_transport(
     """Create the transport of backend ``name`` for a node called ``node_name``."""
     transport: Transport = backend_class(name)(node_name=node_name, **dict(options or {}))
     return transport
-
-
-def resolve_topic(name: str, node_name: str = NODE_NAME, namespace: str = "/") -> str:
-    """A ROS topic name made absolute: ``~/x`` -> ``/<ns>/<node>/x``, ``x`` -> ``/<ns>/x``."""
-    ns = "/" + namespace.strip("/") if namespace.strip("/") else ""
-    if name.startswith("~"):
-        rest = name[1:].lstrip("/")
-        return f"{ns}/{node_name}/{rest}" if rest else f"{ns}/{node_name}"
-    if name.startswith("/"):
-        return name
-    return f"{ns}/{name}"
 
 
 __all__ = [
