@@ -49,6 +49,7 @@ class FakeTransport:
     """A transport whose clock the test sets; records what is published."""
 
     name = "fake"
+    node_path = "/gear_rig"
 
     def __init__(self) -> None:
         self.time = 100.0

@@ -8,6 +8,7 @@ options are read, before the middleware and the kernel load (:mod:`gear_rig_sim.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
 import sys
 from collections.abc import Callable, Sequence
@@ -129,44 +130,29 @@ def run_rig(
         ConfigError: bad parameters (including ROS parameter overrides and ``--ros-args``).
         TransportError: the middleware cannot be used.
     """
-    if stop is None:
-        stop = StopRequest()
-        with stop_on_signals(stop.set):
-            return _run_rig(params, backend, duration, sinks, ros_args, transport_options, sink_factory, stop)
-    return _run_rig(params, backend, duration, sinks, ros_args, transport_options, sink_factory, stop)
-
-
-def _run_rig(
-    params: Parameters,
-    backend: str,
-    duration: float | None,
-    sinks: Sequence[Sink],
-    ros_args: Sequence[str] | None,
-    transport_options: dict[str, Any] | None,
-    sink_factory: SinkFactory | None,
-    stop: StopRequest,
-) -> RigStats:
     from gear_rig_sim.ros.rig import Rig
     from gear_rig_sim.ros.transport.base import make_transport, resolve_backend
 
-    name = resolve_backend(backend)
-    options = dict(transport_options or {})
-    options.setdefault("args", ["gear_rig_node", *(ros_args or ())])
-    options.setdefault("defaults", params)
-    transport = make_transport(name, options=options)
-    every = list(sinks)
-    try:
-        params = transport.parameters(params)
-        if sink_factory is not None:
-            every.extend(sink_factory(params, transport.resolve))
-        rig = Rig(params, transport, every)
-    except BaseException:
-        for sink in every:
-            sink.close()
-        transport.shutdown()
-        raise
-    stop.attach(rig)
-    return rig.run(duration)
+    own_handlers = stop is None
+    request = StopRequest() if stop is None else stop
+    with stop_on_signals(request.set) if own_handlers else contextlib.nullcontext():
+        options = dict(transport_options or {})
+        options.setdefault("args", ["gear_rig_node", *(ros_args or ())])
+        options.setdefault("defaults", params)
+        transport = make_transport(resolve_backend(backend), options=options)
+        every = list(sinks)
+        try:
+            params = transport.parameters(params)
+            if sink_factory is not None:
+                every.extend(sink_factory(params, transport.resolve))
+            rig = Rig(params, transport, every)
+        except BaseException:
+            for sink in every:
+                sink.close()
+            transport.shutdown()
+            raise
+        request.attach(rig)
+        return rig.run(duration)
 
 
 def make_sinks(record: str | None = None, rerun: str | None = None, config: str | None = None) -> SinkFactory:

@@ -651,7 +651,6 @@ class BlockRecorder:
         self.recorder = Recorder(path, atomic=atomic, zstd_level=zstd_level, custom_data=custom)
         rate = params.output.sample_rate
         self.samples_per_message = max(1, round(rate / params.rig.tick_rate))
-        self.publish_every = max(1, round(rate / params.rig.publish_rate))
         self.diagnostics_every = max(1, round(rate))
         self._period = params.sample_period
         self._handles: dict[str, Channel] = {}

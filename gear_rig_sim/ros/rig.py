@@ -44,6 +44,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
+import numpy as np
+
 from gear_rig_sim.errors import ConfigError, GearRigError
 from gear_rig_sim.model.params import Parameters, Profile
 from gear_rig_sim.model.signals import INDEX, SampleBlock
@@ -191,7 +193,7 @@ class Rig:
         self._lag_max = 0.0
         self._refusals = RefusalLog(self._log, REFUSAL_LOG_PERIOD)
         self._last_status = -math.inf
-        self._newest: Any = None  # the newest published sample (a column of the block)
+        self._newest: np.ndarray | None = None  # the newest published sample (a column of the block)
         self._publishers: dict[str, Publisher] = {}
         for key, spec in TOPICS.items():
             if spec.incoming or (key == "clock" and not params.rig.publish_clock):
@@ -264,7 +266,7 @@ class Rig:
 
     def _start_line(self) -> str:
         p = self.params
-        node = getattr(self.transport, "node_path", f"/{msgs.NODE_NAME}")
+        node = self.transport.node_path
         sinks = [
             f"recording to {sink.path}" if hasattr(sink, "path")
             else f"viewer {getattr(sink, 'mode', type(sink).__name__)}"

@@ -13,7 +13,8 @@ Backends are imported lazily (:data:`BACKENDS`), so the core and the batch tools
 from __future__ import annotations
 
 import importlib
-from collections.abc import Callable, Mapping
+import time
+from collections.abc import Callable, Iterable, Mapping
 from typing import Any, Protocol
 
 from gear_rig_sim.errors import TransportError
@@ -87,6 +88,10 @@ class Transport(Protocol):
         """Release the middleware's resources; harmless to repeat."""
 
     @property
+    def node_path(self) -> str:
+        """The node's fully qualified name, e.g. ``/gear_rig`` (after ``__ns``/``__node``)."""
+
+    @property
     def logger(self) -> Logger:
         """The node's logger."""
 
@@ -105,6 +110,14 @@ BACKENDS: dict[str, str] = {
 
 #: What ``--backend`` accepts.
 BACKEND_CHOICES: tuple[str, ...] = ("auto", *BACKENDS)
+
+
+def wait_in_turn(waits: Iterable[Callable[[float], object]], timeout: float = FLUSH_TIMEOUT) -> None:
+    """Call each ``wait(seconds)`` in turn with what is left of one ``timeout`` (s) for all
+    (the transports' acknowledgement waits before shutdown)."""
+    deadline = time.monotonic() + timeout
+    for wait in waits:
+        wait(max(deadline - time.monotonic(), 0.0))
 
 
 def rclpy_available() -> bool:
@@ -162,4 +175,5 @@ __all__ = [
     "rclpy_available",
     "resolve_backend",
     "resolve_topic",
+    "wait_in_turn",
 ]

@@ -46,11 +46,11 @@ from gear_rig_sim.errors import ConfigError, TransportError
 from gear_rig_sim.model.params import Parameters, check_names
 from gear_rig_sim.ros.messages import NODE_NAME, TYPESTORE, QosProfile, TopicSpec, from_fields, type_hash
 from gear_rig_sim.ros.transport.base import (
-    FLUSH_TIMEOUT,
     RCL_NODE_PARAMETERS,
     Callback,
     ParameterHandler,
     resolve_topic,
+    wait_in_turn,
 )
 from gear_rig_sim.ros.transport.discovery import cyclone_config, domain_id
 from gear_rig_sim.ros.transport.ros_args import params_file_values, parse_ros_args
@@ -593,10 +593,7 @@ class DdsTransport:
             return
         self._closed = True
         self._stop.set()
-        deadline = time.monotonic() + FLUSH_TIMEOUT
-        for handle in self._publishers:
-            left = max(deadline - time.monotonic(), 0.0)
-            handle.wait_for_acks(left)
+        wait_in_turn(handle.wait_for_acks for handle in self._publishers)
         self._timers.clear()
         self._subscriptions.clear()
         self._publishers.clear()

@@ -27,7 +27,6 @@ from __future__ import annotations
 import os
 import tempfile
 import threading
-import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from typing import Any
@@ -47,7 +46,7 @@ from rclpy.signals import SignalHandlerOptions
 from gear_rig_sim.errors import ConfigError, TransportError
 from gear_rig_sim.model.params import SCHEMA, Parameters, check_names, default_params, from_flat
 from gear_rig_sim.ros.messages import NODE_NAME, TYPESTORE, QosProfile, TopicSpec
-from gear_rig_sim.ros.transport.base import FLUSH_TIMEOUT, RCL_NODE_PARAMETERS, Callback, ParameterHandler
+from gear_rig_sim.ros.transport.base import RCL_NODE_PARAMETERS, Callback, ParameterHandler, wait_in_turn
 from gear_rig_sim.ros.transport.timers import SteadyTimer, TimerSchedule
 
 
@@ -69,23 +68,20 @@ def message_class(msgtype: str) -> Any:
 
 
 @contextmanager
-def _stderr_held() -> Iterator[list[str]]:
-    """Hold what C code writes to stderr (rcl logs its own ERROR line before it fails).
-
-    The text is handed back in the yielded list; the caller re-emits it on success and drops it
-    when the failure is reported in its own words.
-    """
-    held: list[str] = []
+def _stderr_held_back() -> Iterator[None]:
+    """Hold back what C code writes to stderr in the block (rcl logs an ERROR line of its own
+    before it fails): written out if the block succeeds, dropped if it raises, since the
+    caller then reports the failure in its own words."""
     saved = os.dup(2)
-    with tempfile.TemporaryFile() as sink:
-        os.dup2(sink.fileno(), 2)
+    with tempfile.TemporaryFile() as held:
+        os.dup2(held.fileno(), 2)
         try:
-            yield held
+            yield
         finally:
             os.dup2(saved, 2)
             os.close(saved)
-            sink.seek(0)
-            held.append(sink.read().decode(errors="replace"))
+        held.seek(0)
+        os.write(2, held.read())
 
 
 def _as_double(parameter: Parameter) -> Parameter:
@@ -169,13 +165,12 @@ class RclpyTransport:
     ) -> None:
         self._context = Context()
         argv = list(args) if args is not None else ["gear_rig_node"]
-        with _stderr_held() as held:
-            try:
+        try:
+            with _stderr_held_back():
                 rclpy.init(args=argv, context=self._context, signal_handler_options=SignalHandlerOptions.NO)
-            except Exception as exc:  # noqa: BLE001 - rclpy's RCLError family lives in its C extension
-                self._context.try_shutdown()
-                raise ConfigError("--ros-args", _init_error(exc)) from None
-        _echo(held)
+        except Exception as exc:  # noqa: BLE001 - rclpy's RCLError family lives in its C extension
+            self._context.try_shutdown()
+            raise ConfigError("--ros-args", _init_error(exc)) from None
         flat = (defaults or default_params()).to_flat()
         try:
             self._node = GearRigNode(node_name, flat, self._context)
@@ -189,7 +184,6 @@ class RclpyTransport:
         self._executor.add_node(self._node)
         self._timers = TimerSchedule()
         self._stop = threading.Event()
-        self._wake = threading.Event()
         self._closed = False
         self._executor_error: BaseException | None = None
         self._publishers: list[RosPublisher] = []
@@ -268,7 +262,7 @@ class RclpyTransport:
                 self._timers.run_due()
                 wait = self._timers.wait_time(0.1)
                 if wait > 0.0:
-                    self._wake.wait(wait)
+                    self._stop.wait(wait)
         finally:
             self._stop.set()
             self._executor.wake()
@@ -279,7 +273,6 @@ class RclpyTransport:
     def request_stop(self) -> None:
         """Make :meth:`spin` return (safe from signal handlers and other threads)."""
         self._stop.set()
-        self._wake.set()
 
     def shutdown(self) -> None:
         """Wait (at most :data:`FLUSH_TIMEOUT` s) until reliable readers have acknowledged what
@@ -289,13 +282,15 @@ class RclpyTransport:
         self._closed = True
         self._stop.set()
         self._timers.clear()
-        deadline = time.monotonic() + FLUSH_TIMEOUT
-        for publisher in self._publishers:
-            left = max(deadline - time.monotonic(), 0.0)
-            publisher.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
+        wait_in_turn(_acknowledged(publisher) for publisher in self._publishers)
         self._executor.shutdown()
         self._node.destroy_node()
         self._context.try_shutdown()
+
+
+def _acknowledged(publisher: RosPublisher) -> Callable[[float], bool]:
+    """``wait(seconds)`` for ``publisher``'s reliable readers to acknowledge all it sent."""
+    return lambda seconds: bool(publisher.wait_for_all_acked(Duration(nanoseconds=int(seconds * 1e9))))
 
 
 def _init_error(exc: BaseException) -> str:
@@ -304,13 +299,6 @@ def _init_error(exc: BaseException) -> str:
     if type(exc).__name__ == "UnknownROSArgsError":
         return f"unknown ROS arguments {text}"
     return text.split(", at /")[0].removeprefix("failed to initialize rcl: ")
-
-
-def _echo(held: list[str]) -> None:
-    """Write held stderr text back (what rcl said while it succeeded)."""
-    text = "".join(held)
-    if text:
-        os.write(2, text.encode())
 
 
 __all__ = ["GearRigNode", "RclpyPublisher", "RclpyTransport", "message_class", "ros_qos"]
