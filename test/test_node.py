@@ -38,11 +38,14 @@ class FakeTimer:
 
 
 class FakePublisher:
-    def __init__(self, log: list[tuple[str, Any]], name: str) -> None:
-        self.log, self.name = log, name
+    def __init__(self, log: list[tuple[str, Any]], name: str, msgtype: str) -> None:
+        self.log, self.name, self.msgtype = log, name, msgtype
 
     def publish(self, msg: Any) -> None:
         self.log.append((self.name, msg))
+
+    def publish_cdr(self, data: bytes) -> None:
+        self.publish(m.TYPESTORE.deserialize_cdr(data, self.msgtype))
 
 
 class FakeTransport:
@@ -62,7 +65,7 @@ class FakeTransport:
         self.logger = logging.getLogger("fake_rig")
 
     def create_publisher(self, topic: TopicSpec) -> FakePublisher:
-        return FakePublisher(self.published, topic.name)
+        return FakePublisher(self.published, topic.name, topic.msgtype)
 
     def create_subscription(self, topic: TopicSpec, callback: Callable[[Any], None]) -> None:
         self.subscriptions[topic.name] = callback

@@ -369,10 +369,15 @@ class Recorder:
             ) from exc
         self._enqueue(handle, data, log_time_ns, publish_time_ns)
 
-    def write_batch(self, entries: Sequence[tuple[Channel, object, int]]) -> None:
-        """Serialize and queue several messages at once: ``(channel, message, log_time_ns)``
-        each (publish time = log time), in one queue operation."""
-        batch = self._serialize(entries)
+    def write_serialized_batch(self, entries: Sequence[tuple[Channel, bytes, int]]) -> None:
+        """Queue several already CDR-serialized messages at once: ``(channel, data,
+        log_time_ns)`` each (publish time = log time), in one queue operation."""
+        batch = []
+        for handle, data, log_time_ns in entries:
+            log = int(log_time_ns)
+            if log < 0:
+                raise RecorderError(f"{self.path}: negative log time {log} ns on {handle.topic}")
+            batch.append((handle.id, log, log, data))
         self._check_open()
         self._put(("batch", batch))
 
@@ -710,10 +715,10 @@ class BlockRecorder:
         self._samples += data.shape[1]
 
     def write_messages(self, messages: Sequence[Outgoing]) -> None:
-        """Record messages the live rig published (serialized here, written by the writer
-        thread), in their order; ``~/signals`` messages count as recorded samples."""
+        """Record messages the live rig published, as the very bytes it sent, in their order
+        (written by the writer thread); ``~/signals`` messages count as recorded samples."""
         h = self._handles
-        self.recorder.write_batch([(h[m.key], m.msg, m.stamp) for m in messages if m.key in h])
+        self.recorder.write_serialized_batch([(h[m.key], m.cdr, m.stamp) for m in messages if m.key in h])
         self._samples += sum(int(m.msg.layout.dim[1].size) for m in messages if m.key == "signals")
 
     def _messages(self, data: np.ndarray, torque: float, samples: int) -> list[tuple[Channel, object, int]]:

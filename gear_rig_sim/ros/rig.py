@@ -348,9 +348,9 @@ class Rig:
             self.request_stop()
 
     def _publish(self, outgoing: Sequence[Outgoing]) -> None:
-        """Publish, then hand the same messages to the recording sinks."""
+        """Publish, then hand the same messages (serialized once) to the recording sinks."""
         for item in outgoing:
-            self._publishers[item.key].publish(item.msg)
+            self._publishers[item.key].publish_cdr(item.cdr)
         for sink in self._message_sinks:
             sink.write_messages(outgoing)
 

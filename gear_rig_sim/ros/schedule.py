@@ -18,6 +18,7 @@ recording cuts its blocks at whole ticks and feeds them through the same schedul
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -34,6 +35,11 @@ class Outgoing:
     key: str  #: the topic's key in :data:`gear_rig_sim.ros.messages.TOPICS`
     msg: Any  #: a rosbags Jazzy message value
     stamp: int  #: ns, simulation time of the sample it describes (a recording's log time)
+
+    @cached_property
+    def cdr(self) -> bytes:
+        """The message as CDR, serialized once for the transport and the recorder alike."""
+        return bytes(msgs.TYPESTORE.serialize_cdr(self.msg, msgs.TOPICS[self.key].msgtype))
 
 
 def stamp_ns(t: float) -> int:

@@ -41,6 +41,9 @@ class Publisher(Protocol):
     def publish(self, msg: Any) -> None:
         """Send one message (a rosbags Jazzy message value)."""
 
+    def publish_cdr(self, data: bytes) -> None:
+        """Send one message already serialized as CDR (encapsulation header included)."""
+
 
 class Timer(Protocol):
     """A periodic callback on the transport's steady clock."""

@@ -284,7 +284,11 @@ def encode(msg: Any, msgtype: str) -> bytes:
     rosbags' serializer writes numpy arrays with one copy; the wire tests check that its bytes
     equal those of the IDL struct (:func:`to_idl`) for every type, so either may produce them.
     """
-    data = bytes(TYPESTORE.serialize_cdr(msg, msgtype))
+    return padded(bytes(TYPESTORE.serialize_cdr(msg, msgtype)))
+
+
+def padded(data: bytes) -> bytes:
+    """CDR bytes padded to a multiple of 4 bytes, as cyclonedds pads a sample."""
     return data.ljust((len(data) + 3) & ~3, b"\0")
 
 
@@ -375,7 +379,11 @@ class DdsPublisherHandle:
     def publish(self, msg: Any) -> None:
         """Serialize and write one message (what ``DataWriter.write`` does, minus its slow
         per-element serializer for long arrays)."""
-        ret = ddspy_write(self._writer._ref, encode(msg, self._msgtype))
+        self.publish_cdr(bytes(TYPESTORE.serialize_cdr(msg, self._msgtype)))
+
+    def publish_cdr(self, data: bytes) -> None:
+        """Write one message already serialized as CDR."""
+        ret = ddspy_write(self._writer._ref, padded(data))
         if ret < 0:
             self.failures += 1
             exc = DDSException(ret, "write")

@@ -139,7 +139,11 @@ class RclpyPublisher:
 
     def publish(self, msg: Any) -> None:
         """Serialize (rosbags) and publish one message."""
-        self._publisher.publish(bytes(TYPESTORE.serialize_cdr(msg, self._msgtype)))
+        self.publish_cdr(bytes(TYPESTORE.serialize_cdr(msg, self._msgtype)))
+
+    def publish_cdr(self, data: bytes) -> None:
+        """Publish one message already serialized as CDR."""
+        self._publisher.publish(data)
 
 
 class RclpyTransport:
