@@ -1,4 +1,4 @@
-"""Benchmark of the fault options (issue 7): prints figures, asserts nothing.
+"""Benchmark of the fault options: prints figures, asserts nothing.
 
     .venv/bin/python bench/bench_faults.py [--baseline SRC] [--rounds N] [--seconds S]
 

@@ -1,4 +1,4 @@
-"""Benchmark of the gear model kernel (issue 2): prints figures, asserts nothing.
+"""Benchmark of the gear model kernel: prints figures, asserts nothing.
 
     .venv/bin/python bench/bench_model.py [--seconds S] [--repeats N]
 

@@ -1,4 +1,4 @@
-"""Benchmark of the MCAP recorder on batch runs (issue 4).
+"""Benchmark of the MCAP recorder on batch runs.
 
 Figures, at the default 50 kHz output with every channel:
 
@@ -29,8 +29,9 @@ sys.path.insert(0, str(ROOT))
 
 from gear_rig_sim.model.params import default_params
 from gear_rig_sim.model.simulator import Simulator, samples_in
+from gear_rig_sim.recording.batch import BLOCK_SAMPLES, record_simulation
 from gear_rig_sim.recording.mcapfile import ZSTD_LEVEL
-from gear_rig_sim.recording.recorder import BLOCK_SAMPLES, BlockRecorder, record_simulation
+from gear_rig_sim.recording.sink import RecorderSink
 
 
 def _cpu() -> float:
@@ -62,7 +63,7 @@ def _recorded_run(seconds: float, folder: Path, level: int) -> tuple[float, floa
     else:
         sim = Simulator(params)
         total = samples_in(seconds, sim.sample_period)
-        with BlockRecorder(path, params, zstd_level=level) as sink:
+        with RecorderSink(path, params, zstd_level=level) as sink:
             done = 0
             while done < total:
                 n = min(BLOCK_SAMPLES, total - done)
@@ -81,7 +82,7 @@ def _writer_throughput(seconds: float, folder: Path, level: int) -> float:
     blocks = [sim.advance(min(BLOCK_SAMPLES, total - k)) for k in range(0, total, BLOCK_SAMPLES)]
     path = folder / "throughput.mcap"
     start = time.perf_counter()
-    with BlockRecorder(path, params, zstd_level=level) as sink:
+    with RecorderSink(path, params, zstd_level=level) as sink:
         for block in blocks:
             sink.write(block)
     elapsed = time.perf_counter() - start

@@ -1,4 +1,4 @@
-"""Benchmark of sweeps on the ``local`` and ``dask`` executors (issue 8).
+"""Benchmark of sweeps on the ``local`` and ``dask`` executors.
 
 Figures, for a standard small scenario (``--runs`` runs of 1 s simulated each, the paper's
 Table 1 at the default 50 kHz output, different drive torques), two workers:
@@ -46,7 +46,7 @@ _COSTS = """
 import json, sys, tempfile, time
 t0 = time.perf_counter()
 from gear_rig_sim.model.params import default_params
-from gear_rig_sim.recording.recorder import record_simulation
+from gear_rig_sim.recording.batch import record_simulation
 from gear_rig_sim.model.simulator import Simulator, samples_in
 from gear_rig_sim.sweeps.runs import warm_up
 t1 = time.perf_counter()

@@ -13,7 +13,9 @@ from gear_rig_sim.model.params import load_params
 from gear_rig_sim.model.signals import CHANNELS
 from gear_rig_sim.model.simulator import Simulator
 from gear_rig_sim.recording import dataset
-from gear_rig_sim.recording.recorder import METADATA_NAME, Recorder, record_simulation
+from gear_rig_sim.recording.batch import record_simulation
+from gear_rig_sim.recording.recorder import Recorder
+from gear_rig_sim.recording.rosbag2 import METADATA_NAME
 from gear_rig_sim.ros.messages import float64_msg
 
 OVERRIDES = {"pinion.bearing_stiffness": 5.0e6, "gear.bearing_stiffness": 5.0e6}

@@ -1,4 +1,4 @@
-"""The fault scenario files (issue 7) parse with the sweep's reader and every run simulates."""
+"""The fault scenario files parse with the sweep's reader and every run simulates."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Faults (issue 7): the paper's model unchanged when off, a cracked tooth, eccentricity, backlash."""
+"""Faults: the paper's model unchanged when off, a cracked tooth, eccentricity, backlash."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ from gear_rig_sim.model.signals import CHANNELS
 from gear_rig_sim.model.simulator import SampleBlock, Simulator
 from gear_rig_sim.paper.reference import ReferenceModel, reference_trajectory
 
-#: SHA-256 of the 22 contract channels of 0.02 s runs of the model before issue 7 (commit
+#: SHA-256 of the 22 contract channels of 0.02 s runs of the model before faults existed (commit
 #: ba0f5cd, x86-64): with every fault off, the output must stay identical bit for bit.
 PAPER_MODEL_SHA256 = [
     ("new", {}, "bdf934476a2dff159dc29f4153b4ffebfbd72995363014df987b7e0a7253b323"),

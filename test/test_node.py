@@ -23,7 +23,8 @@ from gear_rig_sim.model.params import Parameters, load_params
 from gear_rig_sim.model.signals import INDEX
 from gear_rig_sim.ros import messages as m
 from gear_rig_sim.ros.messages import TopicSpec
-from gear_rig_sim.ros.rig import MAX_CATCHUP_TICKS, Rig
+from gear_rig_sim.ros.pacing import MAX_CATCHUP_TICKS
+from gear_rig_sim.ros.rig import Rig
 
 RATE = 50_000.0
 STEADY_20 = 20.0 / (0.1 + 0.1 * (0.0188 / 0.0282) ** 2)  # 138.46 rad/s
@@ -115,8 +116,7 @@ def _rig(**overrides: Any) -> tuple[Rig, FakeTransport, RecordingSink]:
     transport = FakeTransport()
     sink = RecordingSink()
     rig = Rig(params, transport, [sink])
-    rig._anchor(transport.time)  # what run() does before spinning
-    rig._running = True
+    rig.start()  # what run() does before spinning
     return rig, transport, sink
 
 
@@ -179,10 +179,10 @@ def test_commands_are_checked_applied_at_once_and_counted() -> None:
     command = transport.subscriptions["~/torque_cmd"]
     for bad in (float("nan"), float("inf"), 250.0, -201.0):
         command(m.float64_msg(bad))
-    assert rig.stats.commands_dropped == 4 and rig.sim.torque == 45.0
+    assert rig.inbox.dropped == 4 and rig.sim.torque == 45.0
     transport.time += 0.005
     command(m.float64_msg(20.0))  # runs a tick at once, whose block already feels the command
-    assert rig.sim.torque == 20.0 and rig.stats.commands_accepted == 1
+    assert rig.sim.torque == 20.0 and rig.inbox.accepted == 1
     assert len(transport.of("~/signals")) == 1 and transport.of("~/joint_states")[-1].effort[0] == 20.0
     transport.time += 0.01
     rig.tick()
@@ -204,7 +204,7 @@ def test_refused_commands_are_logged_once_a_second_with_their_count(caplog: pyte
         assert caplog.records[-1].getMessage().startswith("49 commands refused (the last shown): torque command nan")
         rig.publish_diagnostics()
         assert len(caplog.records) == 2
-    assert rig.stats.commands_dropped == 50
+    assert rig.inbox.dropped == 50
 
 
 def test_status_line_names_the_state(caplog: pytest.LogCaptureFixture) -> None:
@@ -226,12 +226,12 @@ def test_parameter_changes_only_for_live_parameters() -> None:
     assert transport.handler({"load.drive_torque": 30.0, "rig.real_time_factor": 2.0}) is None
     transport.time += 0.01
     rig.tick()
-    assert rig.sim.torque == 30.0 and rig._rtf == 2.0
+    assert rig.sim.torque == 30.0 and rig.pacer.real_time_factor == 2.0
 
 
 def test_duration_gives_exactly_that_many_samples_and_finish_closes_once() -> None:
     rig, transport, sink = _rig()
-    rig._limit = rig.sim.sample_index + 700
+    rig.pacer.limit = rig.sim.sample_index + 700
     for _ in range(5):
         transport.time += 0.01
         rig.tick()

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from gear_rig_sim.model.params import default_params
-from gear_rig_sim.model.simulator import SampleBlock, Simulator, steady_speed
+from gear_rig_sim.model.simulator import SampleBlock, Simulator
+from gear_rig_sim.model.steady_state import steady_speed
 from gear_rig_sim.paper.reference import ReferenceModel
 
 P = default_params()

@@ -25,13 +25,9 @@ from gear_rig_sim.model.params import load_params
 from gear_rig_sim.model.signals import CHANNELS
 from gear_rig_sim.model.simulator import Simulator
 from gear_rig_sim.recording import dataset
-from gear_rig_sim.recording.recorder import (
-    METADATA_NAME,
-    NS_PER_S,
-    Recorder,
-    record_simulation,
-    resolve_topic,
-)
+from gear_rig_sim.recording.batch import record_simulation
+from gear_rig_sim.recording.recorder import NS_PER_S, ChunkPolicy, Recorder
+from gear_rig_sim.recording.rosbag2 import METADATA_NAME
 from gear_rig_sim.ros.messages import (
     TOPICS,
     TYPESTORE,
@@ -40,6 +36,7 @@ from gear_rig_sim.ros.messages import (
     float64_msg,
     imu_msg,
     joint_state_msg,
+    resolve_topic,
     signals_msg,
 )
 
@@ -147,7 +144,7 @@ def test_chunks_are_bounded_in_simulated_time(tmp_path: Path) -> None:
 
 def test_an_idle_chunk_reaches_the_disk_after_the_wall_time_bound(tmp_path: Path) -> None:
     path = tmp_path / "slow.mcap"
-    with Recorder(path, chunk_wall_s=0.2) as rec:
+    with Recorder(path, chunks=ChunkPolicy(wall_s=0.2)) as rec:
         ch = rec.add_channel("/gear_rig/pressure_angle", "std_msgs/msg/Float64")
         rec.write(ch, float64_msg(1.0), 0)
         time.sleep(0.6)  # no more messages: the writer closes the chunk on its own
@@ -247,7 +244,7 @@ _RECORD_SCRIPT = textwrap.dedent(
     """
     import sys
     from gear_rig_sim.model.params import load_params
-    from gear_rig_sim.recording.recorder import record_simulation
+    from gear_rig_sim.recording.batch import record_simulation
     params = load_params(None, {"output.sample_rate": 5000.0, "rig.tick_rate": 100.0})
     result = record_simulation(params, sys.argv[1], 120.0)
     print("interrupted" if result.interrupted else "finished", result.samples, flush=True)

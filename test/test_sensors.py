@@ -1,4 +1,4 @@
-"""Sensor realism (issue 7): seeded noise, anti-alias filter and decimation, tachometer."""
+"""Sensor realism: seeded noise, anti-alias filter and decimation, tachometer."""
 
 from __future__ import annotations
 

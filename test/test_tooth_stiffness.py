@@ -1,4 +1,4 @@
-"""Potential-energy mesh stiffness (issue 7): magnitude, scaling and the root crack."""
+"""Potential-energy mesh stiffness: magnitude, scaling and the root crack."""
 
 from __future__ import annotations
 

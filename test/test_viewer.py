@@ -1,4 +1,5 @@
-"""Tests of the Rerun viewer sink: mode parsing, min/max decimation and an .rrd round trip."""
+"""Tests of the Rerun viewer sink: mode parsing, the scene's helpers and an .rrd round trip
+(the min/max decimation: test_viewer_decimation.py)."""
 
 from __future__ import annotations
 
@@ -9,10 +10,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from gear_rig_sim.errors import GearRigError
 from gear_rig_sim.model.params import default_params
 from gear_rig_sim.model.signals import INDEX
 from gear_rig_sim.model.simulator import SampleBlock, Simulator
-from gear_rig_sim.viewer import sink as viewer
+from gear_rig_sim.viewer import modes, scene
+from gear_rig_sim.viewer.rrd import read_rrd
+from gear_rig_sim.viewer.sink import DEFAULT_DISPLAY_RATE, DEFAULT_FRAME_RATE, RerunSink
 
 rerun = pytest.importorskip("rerun")
 from rerun.chunk import RrdReader
@@ -25,12 +29,12 @@ from rerun.chunk import RrdReader
         ("spawn", "spawn", None),
         ("save:out/run.rrd", "save", "out/run.rrd"),
         ("SAVE:run.RRD", "save", "run.RRD"),
-        ("connect", "connect", viewer.DEFAULT_URL),
+        ("connect", "connect", modes.DEFAULT_URL),
         ("connect:rerun+http://127.0.0.1:9877/proxy", "connect", "rerun+http://127.0.0.1:9877/proxy"),
     ],
 )
 def test_parse_rerun_mode(text: str, kind: str, target: str | None) -> None:
-    mode = viewer.parse_rerun_mode(text)
+    mode = modes.parse_rerun_mode(text)
     assert (mode.kind, mode.target) == (kind, target)
 
 
@@ -45,41 +49,20 @@ def test_parse_rerun_mode(text: str, kind: str, target: str | None) -> None:
     ],
 )
 def test_parse_rerun_mode_errors(text: str, message: str) -> None:
-    with pytest.raises(viewer.RerunModeError, match=message):
-        viewer.parse_rerun_mode(text)
+    with pytest.raises(modes.RerunModeError, match=message):
+        modes.parse_rerun_mode(text)
     with pytest.raises(argparse.ArgumentTypeError, match=message):
-        viewer.rerun_mode_type(text)
+        modes.rerun_mode_type(text)
 
 
-# ---------------------------------------------------------------------------------- decimation
-def _naive_extrema(values: np.ndarray, bucket: int) -> list[list[int]]:
-    out = []
-    for start in range(0, values.size, bucket):
-        part = values[start : start + bucket]
-        lo, hi = int(np.argmin(part)) + start, int(np.argmax(part)) + start
-        out.append(sorted({lo, hi}))
-    return out
-
-
-@pytest.mark.parametrize(("n", "bucket"), [(100, 25), (103, 25), (7, 1), (30, 50)])
-def test_bucket_extrema_matches_a_naive_reference(n: int, bucket: int) -> None:
-    rng = np.random.default_rng(5)
-    data = rng.normal(size=(3, n))
-    data[1, : min(n, bucket)] = 2.5  # a constant bucket gives one point
-    rows = np.array([0, 1, 2])
-    index, keep = viewer.bucket_extrema(data, rows, bucket)
-    for r in rows:
-        got = [list(pair[k]) for pair, k in zip(index[r], keep[r])]
-        assert got == _naive_extrema(data[r], bucket)
-
-
+# ---------------------------------------------------------------------------------- scene
 def test_nice_and_default_displacement_scale() -> None:
-    assert [viewer.nice_scale(x) for x in (0.3, 1.0, 4.2, 10.0, 37.0, 180.0)] == [1, 1, 2, 10, 20, 100]
+    assert [scene.nice_scale(x) for x in (0.3, 1.0, 4.2, 10.0, 37.0, 180.0)] == [1, 1, 2, 10, 20, 100]
     params = default_params()
     # Steady mesh force ~ 736 N on 1e6 N/m bearings: ~0.74 mm drawn at about 0.15 d = 7.5 mm.
-    assert viewer.default_displacement_scale(params) == 10
+    assert scene.default_displacement_scale(params) == 10
     stiff = params.with_overrides({"pinion.bearing_stiffness": 1e7, "gear.bearing_stiffness": 1e7})
-    assert viewer.default_displacement_scale(stiff) == 100
+    assert scene.default_displacement_scale(stiff) == 100
 
 
 # ---------------------------------------------------------------------------------- round trip
@@ -96,9 +79,9 @@ def run() -> tuple[SampleBlock, list[SampleBlock]]:
     return SampleBlock.concatenate(blocks), blocks
 
 
-def _save(tmp_path: Path, blocks: list[SampleBlock], background: bool) -> tuple[Path, viewer.RerunSink]:
+def _save(tmp_path: Path, blocks: list[SampleBlock], background: bool) -> tuple[Path, RerunSink]:
     path = tmp_path / "run.rrd"
-    sink = viewer.RerunSink(default_params(), f"save:{path}", background=background, recording_id="test")
+    sink = RerunSink(default_params(), f"save:{path}", background=background, recording_id="test")
     for block in blocks:
         sink.write(block)
     sink.close()
@@ -112,18 +95,18 @@ def test_rrd_round_trip_holds_the_simulator_output(tmp_path: Path, run, backgrou
     params = default_params()
     path, sink = _save(tmp_path, blocks, background)
     assert sink.samples_in == len(whole)
-    data = viewer.read_rrd(path)
+    data = read_rrd(path)
     t_ns = np.rint(whole.t * 1e9).astype(np.int64)
     sample_of = {int(ns): i for i, ns in enumerate(t_ns)}
 
     # Every series: each logged point is a simulator sample at its own time; each 50-sample
     # bucket (2000 points/s as min/max pairs, at 50 kHz) gives its smallest and largest sample.
-    bucket = round(2 * params.output.sample_rate / viewer.DEFAULT_DISPLAY_RATE)
+    bucket = round(2 * params.output.sample_rate / DEFAULT_DISPLAY_RATE)
     assert sink.bucket == bucket == 50
     total = 0
-    for spec in viewer.SERIES:
+    for spec in scene.SERIES:
         columns = data[spec.entity]
-        times = np.asarray(columns[viewer.TIMELINE])
+        times = np.asarray(columns[scene.TIMELINE])
         values = np.array([v[0] for v in columns["Scalars:scalars"]])
         index = np.array([sample_of[int(ns)] for ns in times])
         expected = whole.data[INDEX[spec.channel], index] * spec.scale
@@ -137,17 +120,17 @@ def test_rrd_round_trip_holds_the_simulator_output(tmp_path: Path, run, backgrou
     assert total == sink.points_out
 
     # The 2D view: one frame per 1/60 s, the wheels placed at the simulated centres and angles.
-    frames = data[viewer.PINION]
-    index = np.array([sample_of[int(ns)] for ns in frames[viewer.TIMELINE]])
-    frame_of = np.floor(whole.t * viewer.DEFAULT_FRAME_RATE + 1e-9)
+    frames = data[scene.PINION]
+    index = np.array([sample_of[int(ns)] for ns in frames[scene.TIMELINE]])
+    frame_of = np.floor(whole.t * DEFAULT_FRAME_RATE + 1e-9)
     assert len(index) == sink.frames_out == len(np.unique(frame_of)) >= 6
     assert np.array_equal(index, np.flatnonzero(np.diff(frame_of, prepend=-1.0) > 0))
-    for path_, names in ((viewer.PINION, ("x1", "y1", "theta1")), (viewer.GEAR, ("x2", "y2", "theta2"))):
+    for path_, names in ((scene.PINION, ("x1", "y1", "theta1")), (scene.GEAR, ("x2", "y2", "theta2"))):
         columns = data[path_]
         translation = np.array([v[0] for v in columns["Transform3D:translation"]])
         quaternion = np.array([v[0] for v in columns["Transform3D:quaternion"]])
         x, y, theta = (whole.data[INDEX[n], index] for n in names)
-        offset = params.mesh.center_distance if path_ == viewer.GEAR else 0.0
+        offset = params.mesh.center_distance if path_ == scene.GEAR else 0.0
         assert np.allclose(translation[:, 0], offset + x, rtol=0, atol=1e-8)
         assert np.allclose(translation[:, 1], y, rtol=0, atol=1e-8)
         angle = 2.0 * np.arctan2(quaternion[:, 2], quaternion[:, 3])
@@ -155,18 +138,18 @@ def test_rrd_round_trip_holds_the_simulator_output(tmp_path: Path, run, backgrou
     # Contact state: mesh stiffness k_u means two pairs (red path of contact), k_l one (yellow).
     two_pairs = whole.data[INDEX["mesh_stiffness"], index] == params.mesh.stiffness_two_pair
     assert 0 < two_pairs.sum() < len(index)
-    status = data[viewer.STATUS]
+    status = data[scene.STATUS]
     labels = [v[0] for v in status["Points2D:labels"]]
     assert [label.startswith("two pairs") for label in labels] == list(two_pairs)
     alphas = whole.data[INDEX["pressure_angle"], index]
     ratios = whole.data[INDEX["contact_ratio"], index]
     for label, alpha, ratio in zip(labels, alphas, ratios):
         assert f"m_p = {ratio:.3f} · α = {math.degrees(alpha):.2f}° · centre displacement ×10" in label
-    red = viewer.rgba_u32(viewer.TWO_PAIR_COLOR)
-    colors = [v[0] for v in data[f"{viewer.SCENE}/path_of_contact"]["LineStrips2D:colors"]]
+    red = scene.rgba_u32(scene.TWO_PAIR_COLOR)
+    colors = [v[0] for v in data[f"{scene.SCENE}/path_of_contact"]["LineStrips2D:colors"]]
     assert [c == red for c in colors] == list(two_pairs)
     for entity in ("line_of_action", "line_of_centres", "pressure_angle", "pitch_point", "displacement"):
-        assert len(data[f"{viewer.SCENE}/{entity}"][viewer.TIMELINE]) == len(index)
+        assert len(data[f"{scene.SCENE}/{entity}"][scene.TIMELINE]) == len(index)
 
 
 def test_rrd_holds_the_static_scene_and_the_blueprint(tmp_path: Path, run) -> None:  # type: ignore[no-untyped-def]
@@ -175,22 +158,22 @@ def test_rrd_holds_the_static_scene_and_the_blueprint(tmp_path: Path, run) -> No
     reader = RrdReader(str(path))
     assert reader.blueprints(), "the default blueprint is saved with the recording"
     static = {c.entity_path.lstrip("/") for c in reader.stream() if c.is_static}
-    for wheel in (viewer.PINION, viewer.GEAR):
+    for wheel in (scene.PINION, scene.GEAR):
         assert {f"{wheel}/outline", f"{wheel}/circles", f"{wheel}/hub"} <= static
-    assert {spec.entity for spec in viewer.SERIES} <= static  # names, colours and units
-    assert viewer.SCENE in static
+    assert {spec.entity for spec in scene.SERIES} <= static  # names, colours and units
+    assert scene.SCENE in static
 
 
 def test_sink_refuses_writes_after_close_and_bad_arguments(tmp_path: Path) -> None:
     params = default_params()
-    with viewer.RerunSink(params, f"save:{tmp_path / 'a.rrd'}") as sink:
+    with RerunSink(params, f"save:{tmp_path / 'a.rrd'}") as sink:
         sink.write(np.zeros((len(INDEX), 0)))
-    with pytest.raises(viewer.GearRigError, match="closed"):
+    with pytest.raises(GearRigError, match="closed"):
         sink.write(np.zeros((len(INDEX), 3)))
     with pytest.raises(ValueError, match="display_rate must be positive"):
-        viewer.RerunSink(params, "spawn", display_rate=0.0)
-    with pytest.raises(viewer.RerunModeError):
-        viewer.RerunSink(params, "save:a.txt")
+        RerunSink(params, "spawn", display_rate=0.0)
+    with pytest.raises(modes.RerunModeError):
+        RerunSink(params, "save:a.txt")
 
 
 def test_saved_blueprint_names_the_views_with_units(tmp_path: Path, run) -> None:  # type: ignore[no-untyped-def]
@@ -217,12 +200,12 @@ def test_saved_blueprint_names_the_views_with_units(tmp_path: Path, run) -> None
 def test_full_display_rate_logs_every_sample(tmp_path: Path, run) -> None:  # type: ignore[no-untyped-def]
     whole, blocks = run
     path = tmp_path / "all.rrd"
-    with viewer.RerunSink(default_params(), f"save:{path}", display_rate=50000.0, background=False) as sink:
+    with RerunSink(default_params(), f"save:{path}", display_rate=50000.0, background=False) as sink:
         for block in blocks[:3]:
             sink.write(block)
     assert sink.bucket == 1
     n = sum(len(b) for b in blocks[:3])
-    data = viewer.read_rrd(path)
+    data = read_rrd(path)
     values = [v[0] for v in data["series/accel/t"]["Scalars:scalars"]]
     assert values == list(whole.data[INDEX["accel_t"], :n])
 
@@ -233,15 +216,15 @@ def test_contact_states_from_stiffness_and_flank_contact() -> None:
     k_l, k_u = params.mesh.stiffness_one_pair, params.mesh.stiffness_two_pair
     samples[INDEX["mesh_stiffness"]] = [k_u, k_l, k_u, k_l, k_u]
     samples[INDEX["contact_state"]] = [1, 1, 0, -1, 1]
-    states = viewer.contact_states(params, samples)
-    assert list(states) == [viewer.TWO_PAIRS, viewer.ONE_PAIR, viewer.SEPARATED, viewer.BACK_FLANK, viewer.TWO_PAIRS]
+    states = scene.contact_states(params, samples)
+    assert list(states) == [scene.TWO_PAIRS, scene.ONE_PAIR, scene.SEPARATED, scene.BACK_FLANK, scene.TWO_PAIRS]
 
 
 def test_faulty_tooth_is_outlined_on_its_wheel(tmp_path: Path) -> None:
     params = default_params().with_overrides({"fault.type": "crack", "fault.tooth": 3, "fault.severity": 0.3})
     path = tmp_path / "fault.rrd"
-    viewer.RerunSink(params, f"save:{path}", background=False).close()
-    chunks = [c for c in RrdReader(str(path)).stream() if c.entity_path.lstrip("/") == f"{viewer.PINION}/fault"]
+    RerunSink(params, f"save:{path}", background=False).close()
+    chunks = [c for c in RrdReader(str(path)).stream() if c.entity_path.lstrip("/") == f"{scene.PINION}/fault"]
     assert len(chunks) == 1 and chunks[0].is_static
     table = chunks[0].to_record_batch()
     assert table.column("LineStrips2D:labels").to_pylist() == [["crack: pinion tooth 3, severity 30%"]]
@@ -249,7 +232,7 @@ def test_faulty_tooth_is_outlined_on_its_wheel(tmp_path: Path) -> None:
 
 def test_sender_errors_reach_the_caller_and_flush_waits(tmp_path: Path, run) -> None:  # type: ignore[no-untyped-def]
     _, blocks = run
-    sink = viewer.RerunSink(default_params(), f"save:{tmp_path / 'e.rrd'}", max_batch=0.01)
+    sink = RerunSink(default_params(), f"save:{tmp_path / 'e.rrd'}", max_batch=0.01)
     sink.write(blocks[0])
     sink.flush()  # returns once the sender thread has handed the batch to Rerun
     assert sink.points_out > 0
@@ -259,11 +242,40 @@ def test_sender_errors_reach_the_caller_and_flush_waits(tmp_path: Path, run) -> 
 
     sink._send_batch = broken  # type: ignore[method-assign]
     sink.write(blocks[3])
-    with pytest.raises(viewer.GearRigError, match="failed to send: disk full"):
+    with pytest.raises(GearRigError, match="failed to send: disk full") as failed:
         sink.flush()
-    with pytest.raises(viewer.GearRigError, match="failed to send"):
+    assert isinstance(failed.value.__cause__, RuntimeError)
+    with pytest.raises(GearRigError, match="failed to send: disk full"):
+        sink.write(blocks[4])  # the sender stays failed: nothing more goes out
+    with pytest.raises(GearRigError, match="failed to send"):
         sink.close()  # the last partial bucket fails the same way, and the file is finished
     sink.close()
+    assert sink._worker is not None and not sink._worker.alive
+
+
+@pytest.mark.parametrize("background", [True, False])
+def test_batches_are_sent_by_the_worker_or_inline(tmp_path: Path, run, background: bool) -> None:  # type: ignore[no-untyped-def]
+    import threading
+
+    _, blocks = run
+    sink = RerunSink(default_params(), f"save:{tmp_path / 't.rrd'}", max_batch=0.01, background=background)
+    sent_by: list[str] = []
+    send = sink._send_batch
+
+    def spy(*args: object) -> None:
+        sent_by.append(threading.current_thread().name)
+        send(*args)  # type: ignore[arg-type]
+
+    sink._send_batch = spy  # type: ignore[method-assign]
+    for block in blocks:
+        sink.write(block)
+    sink.close()
+    assert len(sent_by) >= 2 and set(sent_by) == {"rerun-sink" if background else threading.current_thread().name}
+    assert sink.points_out > 0 and sink.frames_out > 0
+    if background:
+        assert sink._worker is not None and not sink._worker.alive  # the thread ended with close
+    else:
+        assert sink._worker is None
 
 
 def test_simulate_command_saves_a_recording(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -272,9 +284,9 @@ def test_simulate_command_saves_a_recording(tmp_path: Path, capsys: pytest.Captu
     rrd = tmp_path / "run.rrd"
     args = ["simulate", "--duration", "0.05", "--out", str(tmp_path / "run.npz"), "--rerun", f"save:{rrd}"]
     assert cli.main(args) == 0
-    data = viewer.read_rrd(rrd)
-    assert {spec.entity for spec in viewer.SERIES} <= set(data)
-    assert len(data[viewer.PINION][viewer.TIMELINE]) == 3  # frames at 0, 1/60 and 2/60 s
+    data = read_rrd(rrd)
+    assert {spec.entity for spec in scene.SERIES} <= set(data)
+    assert len(data[scene.PINION][scene.TIMELINE]) == 3  # frames at 0, 1/60 and 2/60 s
     args = ["simulate", "--duration", "0.05", "--out", str(tmp_path / "b.npz"), "--rerun", "save:run.csv"]
     assert cli.main(args) == 2
     assert "must end in .rrd" in capsys.readouterr().err
@@ -286,17 +298,15 @@ def test_spawn_reuses_a_viewer_already_listening_on_loopback(monkeypatch: pytest
     import socket
     import subprocess
 
-    from gear_rig_sim.viewer import sink as viewer
-
     started: list[list[str]] = []
     monkeypatch.setattr(subprocess, "Popen", lambda args, **kw: started.append(list(args)))
     with socket.socket() as server:
         server.bind(("127.0.0.1", 0))
         server.listen()
-        viewer.spawn_viewer(server.getsockname()[1])
+        modes.spawn_viewer(server.getsockname()[1])
         assert started == []
     with socket.socket() as free:
         free.bind(("127.0.0.1", 0))
         port = free.getsockname()[1]
-    viewer.spawn_viewer(port)
+    modes.spawn_viewer(port)
     assert started and started[0][1:] == ["--bind", "127.0.0.1", "--port", str(port)]

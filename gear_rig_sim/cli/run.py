@@ -28,7 +28,7 @@ from gear_rig_sim.interrupts import StopRequest, stop_on_signals
 from gear_rig_sim.model.params import Parameters
 
 if TYPE_CHECKING:
-    from gear_rig_sim.ros.rig import RigStats, Sink, SinkFactory
+    from gear_rig_sim.ros.rig import RigSink, RigStats, SinkFactory
 
 #: The middleware sides (gear_rig_sim.ros.transport.base.BACKEND_CHOICES, kept here so that
 #: building the parser imports no middleware).
@@ -101,7 +101,7 @@ def run_rig(
     params: Parameters,
     backend: str = "auto",
     duration: float | None = None,
-    sinks: Sequence[Sink] = (),
+    sinks: Sequence[RigSink] = (),
     ros_args: Sequence[str] | None = None,
     transport_options: dict[str, Any] | None = None,
     sink_factory: SinkFactory | None = None,
@@ -140,7 +140,7 @@ def run_rig(
         options.setdefault("args", ["gear_rig_node", *(ros_args or ())])
         options.setdefault("defaults", params)
         transport = make_transport(resolve_backend(backend), options=options)
-        every = list(sinks)
+        every: list[RigSink] = list(sinks)
         try:
             params = transport.parameters(params)
             if sink_factory is not None:
@@ -158,13 +158,13 @@ def run_rig(
 def make_sinks(record: str | None = None, rerun: str | None = None, config: str | None = None) -> SinkFactory:
     """A sink factory for ``--record FILE.mcap`` (MCAP recorder) and ``--rerun MODE`` (viewer)."""
 
-    def build(params: Parameters, resolve: Callable[[str], str]) -> list[Sink]:
-        made: list[Any] = []  # the sinks type their blocks with their own protocols
+    def build(params: Parameters, resolve: Callable[[str], str]) -> list[RigSink]:
+        made: list[RigSink] = []
         try:
             if record:
-                from gear_rig_sim.recording.recorder import BlockRecorder
+                from gear_rig_sim.recording.sink import RecorderSink
 
-                recorder = BlockRecorder(record, params, config_path=config, resolve=resolve)
+                recorder = RecorderSink(record, params, config_path=config, resolve=resolve)
                 recorder.open()
                 made.append(recorder)
             if rerun:

@@ -50,7 +50,7 @@ def simulate(args: argparse.Namespace) -> int:
 
         viewer = RerunSink(params, args.rerun)
     if out.suffix.lower() == ".mcap":
-        from gear_rig_sim.recording.recorder import record_simulation
+        from gear_rig_sim.recording.batch import record_simulation
 
         result = record_simulation(
             params, out, args.duration, labels=parse_overrides(args.label), overrides=parse_overrides(args.overrides),

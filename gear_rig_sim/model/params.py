@@ -14,9 +14,9 @@ from __future__ import annotations
 import difflib
 import math
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, get_type_hints
 
 import yaml
 
@@ -28,6 +28,9 @@ FAULT_TYPES = ("none", "crack", "chip", "pitting")
 FAULT_WHEELS = ("pinion", "gear")
 PROFILE_TYPES = ("none", "step", "ramp")
 
+_TABLE = "paper Table 1"
+_SEC4 = "paper section 4"
+
 
 @dataclass(frozen=True)
 class Spec:
@@ -36,163 +39,154 @@ class Spec:
     default: Any
     unit: str
     doc: str
-    rule: str = "finite"  # finite | positive | nonnegative | fraction | choice | bool | int>=N
+    rule: str = "finite"  #: finite | positive | nonnegative | fraction | choice | bool | int>=N
+    choices: tuple[str, ...] = ()  #: the valid values of a ``choice``
 
 
-_TABLE = "paper Table 1"
-_SEC4 = "paper section 4"
+def param(unit: str, doc: str, rule: str = "finite", *, default: Any = None, choices: tuple[str, ...] = ()) -> Any:
+    """Declare a parameter on a section's dataclass field: its unit, doc and rule (and the
+    default where the section does not give one, see :func:`section`)."""
+    return field(metadata={"spec": Spec(default, unit, doc, rule, choices)})
 
-#: The schema, in the order of DESIGN.md. Sources beside the numbers, PyBaMM style.
-SCHEMA: dict[str, Spec] = {
-    "model": Spec("new", "", "new (eqs. 2-26) | previous (eqs. 29-36) | torsional (eqs. 37-38)", "choice"),
-    "pinion.teeth": Spec(20, "", f"tooth number N1 ({_TABLE})", "int>=3"),
-    "gear.teeth": Spec(30, "", f"tooth number N2 ({_TABLE})", "int>=3"),
-    "pinion.base_radius": Spec(0.0188, "m", f"base circle radius R1 ({_TABLE})", "positive"),
-    "gear.base_radius": Spec(0.0282, "m", f"base circle radius R2 ({_TABLE})", "positive"),
-    "pinion.addendum_radius": Spec(0.022, "m", f"addendum circle radius A1 ({_TABLE})", "positive"),
-    "gear.addendum_radius": Spec(0.032, "m", f"addendum circle radius A2 ({_TABLE})", "positive"),
-    "pinion.mass": Spec(0.0784, "kg", f"mass m1 ({_TABLE})", "positive"),
-    "gear.mass": Spec(0.1765, "kg", f"mass m2 ({_TABLE})", "positive"),
-    "pinion.inertia": Spec(1.39e-5, "kg m^2", f"mass moment of inertia I1 ({_TABLE})", "positive"),
-    "gear.inertia": Spec(7.01e-5, "kg m^2", f"mass moment of inertia I2 ({_TABLE})", "positive"),
-    "pinion.eccentricity": Spec(
-        0.0, "m", "mass-centre eccentricity eps1 (eq. 1; not given in the paper)", "nonnegative"
-    ),
-    "gear.eccentricity": Spec(0.0, "m", "mass-centre eccentricity eps2 (eq. 1; not given in the paper)", "nonnegative"),
-    "pinion.bearing_stiffness": Spec(1.0e6, "N/m", f"bearing stiffness k1 ({_TABLE})", "positive"),
-    "gear.bearing_stiffness": Spec(1.0e6, "N/m", f"bearing stiffness k2 ({_TABLE})", "positive"),
-    "pinion.radial_damping": Spec(5.6, "N s/m", f"radial bearing damping c1 ({_TABLE})", "nonnegative"),
-    "gear.radial_damping": Spec(8.4, "N s/m", f"radial bearing damping c2 ({_TABLE})", "nonnegative"),
-    "pinion.torsional_damping": Spec(0.1, "N m s", f"torsional bearing damping ct1 ({_TABLE})", "nonnegative"),
-    "gear.torsional_damping": Spec(0.1, "N m s", f"torsional bearing damping ct2 ({_TABLE})", "nonnegative"),
-    "mesh.center_distance": Spec(0.050, "m", f"nominal centre distance d ({_SEC4})", "positive"),
-    "mesh.base_pitch": Spec(0.0059, "m", f"base pitch p_b ({_SEC4})", "positive"),
-    "mesh.stiffness_one_pair": Spec(0.75e8, "N/m", f"mesh stiffness k_l, one pair in contact ({_TABLE})", "positive"),
-    "mesh.stiffness_two_pair": Spec(1.25e8, "N/m", f"mesh stiffness k_u, two pairs in contact ({_TABLE})", "positive"),
-    "mesh.damping": Spec(1.8, "N s/m", f"mesh damping c_m ({_TABLE})", "nonnegative"),
-    "load.drive_torque": Spec(45.0, "N m", f"drive torque M on the pinion, eq. 11 ({_SEC4})", "finite"),
-    "load.max_torque": Spec(200.0, "N m", "largest |torque command| the rig accepts", "positive"),
-    "sensor.radius": Spec(0.07, "m", f"accelerometer distance from the pinion centre ({_SEC4})", "positive"),
-    "integrator.dt": Spec(1.0e-6, "s", "Newmark time step (the paper uses 1e-9 s)", "positive"),
-    "integrator.beta": Spec(0.25, "", "Newmark beta (1/4: average acceleration)", "nonnegative"),
-    "integrator.gamma": Spec(0.5, "", "Newmark gamma (1/2: no numerical damping)", "nonnegative"),
-    "integrator.tolerance": Spec(1.0e-8, "", "relative tolerance of the implicit step's iteration", "positive"),
-    "integrator.max_iterations": Spec(25, "", "iteration limit of the implicit step", "int>=1"),
-    "output.sample_rate": Spec(50000.0, "Hz", "output samples per simulated second", "positive"),
-    "initial.state": Spec("rest", "", "rest (q = 0, as in the paper) | steady (loaded steady state)", "choice"),
-    "rig.real_time_factor": Spec(1.0, "", "simulated seconds per wall-clock second of the live rig", "positive"),
-    "rig.tick_rate": Spec(100.0, "Hz", "rate at which the live rig advances the model", "positive"),
-    "rig.publish_rate": Spec(100.0, "Hz", "rate of the per-quantity topics", "positive"),
-    "rig.publish_clock": Spec(True, "", "publish /clock with the simulation time", "bool"),
-    # --- faults and sensor realism (issue 7; all off by default, docs/faults.md) ---------
-    "fault.type": Spec("none", "", "tooth fault: none | crack | chip | pitting (docs/faults.md)", "choice"),
-    "fault.wheel": Spec("pinion", "", "wheel carrying the faulty tooth: pinion | gear", "choice"),
-    "fault.tooth": Spec(0, "", "index of the faulty tooth (tooth n meshes in mesh cycles n, n+N, ...)", "int>=0"),
-    "fault.severity": Spec(
-        0.0, "", "crack: depth as a fraction of the depth that reaches the centre line; "
-        "chip: lost fraction of the face width", "fraction",
-    ),
-    "fault.profile_error": Spec(
-        0.0, "m", "pitting/wear: material removed from the faulty flank along the line of action (e of eq. 5)",
-        "nonnegative",
-    ),
-    "backlash.enabled": Spec(
-        False, "", "contact loss: no tensile mesh force, back-flank contact beyond the backlash", "bool"
-    ),
-    "backlash.width": Spec(1.0e-4, "m", "circumferential backlash along the line of action", "nonnegative"),
-    "sensor.noise_density": Spec(0.0, "m/s^2/sqrt(Hz)", "accelerometer white-noise density (one-sided)", "nonnegative"),
-    "sensor.seed": Spec(0, "", "seed of the noise generator (numpy PCG64)", "int>=0"),
-    "sensor.oversampling": Spec(
-        1, "", "internal samples per output sample; > 1 adds an anti-alias FIR and decimation", "int>=1"
-    ),
-    "profile.type": Spec(
-        "none", "", "drive-torque profile: none | step | ramp (gear_rig_sim.model.profiles)", "choice"
-    ),
-    "profile.start": Spec(0.0, "s", "time at which the step or ramp begins", "nonnegative"),
-    "profile.duration": Spec(0.1, "s", "length of the ramp", "positive"),
-    "profile.torque": Spec(45.0, "N m", "drive torque after the step or ramp", "finite"),
-    "tooth.face_width": Spec(
-        0.01, "m", "face width L (not in the paper; used by the tooth-stiffness model)", "positive"
-    ),
-    "tooth.youngs_modulus": Spec(2.1e11, "Pa", "Young's modulus E (paper section 4, case 2)", "positive"),
-    "tooth.poisson_ratio": Spec(0.3, "", "Poisson's ratio nu (steel)", "fraction"),
-    "tooth.rim_ratio": Spec(
-        2.0, "", "root radius over bore radius, h_f of Sainsot's fillet-foundation fit", "positive"
-    ),
-}
 
-_CHOICES = {"model": MODELS, "initial.state": INITIAL_STATES, "fault.type": FAULT_TYPES, "fault.wheel": FAULT_WHEELS,
-            "profile.type": PROFILE_TYPES}
+def section(index: int = 0, **defaults: Any) -> Any:
+    """Declare a section of :class:`Parameters`; ``defaults`` override its fields' defaults and
+    ``index`` fills the ``{i}`` of their docs (1: the pinion, 2: the gear)."""
+    return field(metadata={"defaults": defaults, "index": index})
 
-#: The paper's values (Table 1 and section 4 text) as a flat mapping of dotted names.
-PAPER_TABLE_1: dict[str, Any] = {key: spec.default for key, spec in SCHEMA.items()}
+
+# -- the sections: every parameter is stated once, on its field --------------------------
 
 
 @dataclass(frozen=True)
 class GearBody:
-    """One wheel (pinion or gear) and its bearing; SI units."""
+    """One wheel (pinion or gear) and its bearing; SI units (defaults: :class:`Parameters`)."""
 
-    teeth: int
-    base_radius: float  #: m
-    addendum_radius: float  #: m
-    mass: float  #: kg
-    inertia: float  #: kg m^2
-    eccentricity: float  #: m
-    bearing_stiffness: float  #: N/m
-    radial_damping: float  #: N s/m
-    torsional_damping: float  #: N m s
+    teeth: int = param("", f"tooth number N{{i}} ({_TABLE})", "int>=3")
+    base_radius: float = param("m", f"base circle radius R{{i}} ({_TABLE})", "positive")
+    addendum_radius: float = param("m", f"addendum circle radius A{{i}} ({_TABLE})", "positive")
+    mass: float = param("kg", f"mass m{{i}} ({_TABLE})", "positive")
+    inertia: float = param("kg m^2", f"mass moment of inertia I{{i}} ({_TABLE})", "positive")
+    eccentricity: float = param(
+        "m", "mass-centre eccentricity eps{i} (eq. 1; not given in the paper)", "nonnegative", default=0.0
+    )
+    bearing_stiffness: float = param("N/m", f"bearing stiffness k{{i}} ({_TABLE})", "positive", default=1.0e6)
+    radial_damping: float = param("N s/m", f"radial bearing damping c{{i}} ({_TABLE})", "nonnegative")
+    torsional_damping: float = param(
+        "N m s", f"torsional bearing damping ct{{i}} ({_TABLE})", "nonnegative", default=0.1
+    )
 
 
 @dataclass(frozen=True)
 class Mesh:
     """The tooth mesh: nominal centre distance, base pitch, square-wave stiffness, damping."""
 
-    center_distance: float  #: m
-    base_pitch: float  #: m
-    stiffness_one_pair: float  #: N/m (k_l)
-    stiffness_two_pair: float  #: N/m (k_u)
-    damping: float  #: N s/m
+    center_distance: float = param("m", f"nominal centre distance d ({_SEC4})", "positive", default=0.050)
+    base_pitch: float = param("m", f"base pitch p_b ({_SEC4})", "positive", default=0.0059)
+    stiffness_one_pair: float = param(
+        "N/m", f"mesh stiffness k_l, one pair in contact ({_TABLE})", "positive", default=0.75e8
+    )
+    stiffness_two_pair: float = param(
+        "N/m", f"mesh stiffness k_u, two pairs in contact ({_TABLE})", "positive", default=1.25e8
+    )
+    damping: float = param("N s/m", f"mesh damping c_m ({_TABLE})", "nonnegative", default=1.8)
 
 
 @dataclass(frozen=True)
 class Load:
-    drive_torque: float  #: N m
-    max_torque: float  #: N m
+    drive_torque: float = param("N m", f"drive torque M on the pinion, eq. 11 ({_SEC4})", default=45.0)
+    max_torque: float = param("N m", "largest |torque command| the rig accepts", "positive", default=200.0)
 
 
 @dataclass(frozen=True)
 class Sensor:
-    radius: float  #: m
-    noise_density: float  #: (m/s^2)/sqrt(Hz), one-sided
-    seed: int
-    oversampling: int  #: internal samples per output sample
+    radius: float = param("m", f"accelerometer distance from the pinion centre ({_SEC4})", "positive", default=0.07)
+    noise_density: float = param(
+        "m/s^2/sqrt(Hz)", "accelerometer white-noise density (one-sided)", "nonnegative", default=0.0
+    )
+    seed: int = param("", "seed of the noise generator (numpy PCG64)", "int>=0", default=0)
+    oversampling: int = param(
+        "", "internal samples per output sample; > 1 adds an anti-alias FIR and decimation", "int>=1", default=1
+    )
+
+
+@dataclass(frozen=True)
+class Integrator:
+    dt: float = param("s", "Newmark time step (the paper uses 1e-9 s)", "positive", default=1.0e-6)
+    beta: float = param("", "Newmark beta (1/4: average acceleration)", "nonnegative", default=0.25)
+    gamma: float = param("", "Newmark gamma (1/2: no numerical damping)", "nonnegative", default=0.5)
+    tolerance: float = param("", "relative tolerance of the implicit step's iteration", "positive", default=1.0e-8)
+    max_iterations: int = param("", "iteration limit of the implicit step", "int>=1", default=25)
+
+
+@dataclass(frozen=True)
+class Output:
+    sample_rate: float = param("Hz", "output samples per simulated second", "positive", default=50000.0)
+
+
+@dataclass(frozen=True)
+class Initial:
+    state: str = param(
+        "", "rest (q = 0, as in the paper) | steady (loaded steady state)", "choice",
+        default="rest", choices=INITIAL_STATES,
+    )
+
+
+@dataclass(frozen=True)
+class RigSettings:
+    """Settings of the live (wall-clock paced) rig."""
+
+    real_time_factor: float = param(
+        "", "simulated seconds per wall-clock second of the live rig", "positive", default=1.0
+    )
+    tick_rate: float = param("Hz", "rate at which the live rig advances the model", "positive", default=100.0)
+    publish_rate: float = param("Hz", "rate of the per-quantity topics", "positive", default=100.0)
+    publish_clock: bool = param("", "publish /clock with the simulation time", "bool", default=True)
 
 
 @dataclass(frozen=True)
 class Fault:
     """A localized tooth fault (docs/faults.md); ``type == "none"`` is the paper's healthy pair."""
 
-    type: str
-    wheel: str
-    tooth: int
-    severity: float  #: crack depth fraction or lost face-width fraction
-    profile_error: float  #: m
+    type: str = param(
+        "", "tooth fault: none | crack | chip | pitting (docs/faults.md)", "choice",
+        default="none", choices=FAULT_TYPES,
+    )
+    wheel: str = param(
+        "", "wheel carrying the faulty tooth: pinion | gear", "choice", default="pinion", choices=FAULT_WHEELS
+    )
+    tooth: int = param(
+        "", "index of the faulty tooth (tooth n meshes in mesh cycles n, n+N, ...)", "int>=0", default=0
+    )
+    severity: float = param(
+        "", "crack: depth as a fraction of the depth that reaches the centre line; "
+        "chip: lost fraction of the face width", "fraction", default=0.0,
+    )
+    profile_error: float = param(
+        "m", "pitting/wear: material removed from the faulty flank along the line of action (e of eq. 5)",
+        "nonnegative", default=0.0,
+    )
 
 
 @dataclass(frozen=True)
 class Backlash:
-    enabled: bool
-    width: float  #: m, along the line of action
+    enabled: bool = param(
+        "", "contact loss: no tensile mesh force, back-flank contact beyond the backlash", "bool", default=False
+    )
+    width: float = param("m", "circumferential backlash along the line of action", "nonnegative", default=1.0e-4)
 
 
 @dataclass(frozen=True)
-class Profile:
-    """A step or ramp of the drive torque (gear_rig_sim.model.profiles)."""
+class TorqueProfileSettings:
+    """A step or ramp of the drive torque (:mod:`gear_rig_sim.model.torque_profile`)."""
 
-    type: str
-    start: float  #: s
-    duration: float  #: s
-    torque: float  #: N m
+    type: str = param(
+        "", "drive-torque profile: none | step | ramp (gear_rig_sim.model.torque_profile)", "choice",
+        default="none", choices=PROFILE_TYPES,
+    )
+    start: float = param("s", "time at which the step or ramp begins", "nonnegative", default=0.0)
+    duration: float = param("s", "length of the ramp", "positive", default=0.1)
+    torque: float = param("N m", "drive torque after the step or ramp", default=45.0)
 
 
 @dataclass(frozen=True)
@@ -200,59 +194,42 @@ class Tooth:
     """Tooth face width and material for :mod:`gear_rig_sim.model.tooth_stiffness` (the module and
     pressure angle follow from the centre distance, tooth numbers and base radii)."""
 
-    face_width: float  #: m
-    youngs_modulus: float  #: Pa
-    poisson_ratio: float
-    rim_ratio: float  #: root radius / bore radius
-
-
-@dataclass(frozen=True)
-class Integrator:
-    dt: float  #: s
-    beta: float
-    gamma: float
-    tolerance: float
-    max_iterations: int
-
-
-@dataclass(frozen=True)
-class Output:
-    sample_rate: float  #: Hz
-
-
-@dataclass(frozen=True)
-class Initial:
-    state: str
-
-
-@dataclass(frozen=True)
-class Rig:
-    """Settings of the live (wall-clock paced) rig."""
-
-    real_time_factor: float
-    tick_rate: float  #: Hz
-    publish_rate: float  #: Hz
-    publish_clock: bool
+    face_width: float = param(
+        "m", "face width L (not in the paper; used by the tooth-stiffness model)", "positive", default=0.01
+    )
+    youngs_modulus: float = param("Pa", "Young's modulus E (paper section 4, case 2)", "positive", default=2.1e11)
+    poisson_ratio: float = param("", "Poisson's ratio nu (steel)", "fraction", default=0.3)
+    rim_ratio: float = param(
+        "", "root radius over bore radius, h_f of Sainsot's fillet-foundation fit", "positive", default=2.0
+    )
 
 
 @dataclass(frozen=True)
 class Parameters:
-    """A complete, validated parameter set."""
+    """A complete, validated parameter set: one field per section of dotted names (the
+    schema, :data:`SCHEMA`, is read off these fields)."""
 
-    model: str
-    pinion: GearBody
-    gear: GearBody
-    mesh: Mesh
-    load: Load
-    sensor: Sensor
-    integrator: Integrator
-    output: Output
-    initial: Initial
-    rig: Rig
-    fault: Fault
-    backlash: Backlash
-    profile: Profile
-    tooth: Tooth
+    model: str = param(
+        "", "new (eqs. 2-26) | previous (eqs. 29-36) | torsional (eqs. 37-38)", "choice",
+        default="new", choices=MODELS,
+    )
+    pinion: GearBody = section(
+        1, teeth=20, base_radius=0.0188, addendum_radius=0.022, mass=0.0784, inertia=1.39e-5, radial_damping=5.6
+    )
+    gear: GearBody = section(
+        2, teeth=30, base_radius=0.0282, addendum_radius=0.032, mass=0.1765, inertia=7.01e-5, radial_damping=8.4
+    )
+    mesh: Mesh = section()
+    load: Load = section()
+    sensor: Sensor = section()
+    integrator: Integrator = section()
+    output: Output = section()
+    initial: Initial = section()
+    rig: RigSettings = section()
+    fault: Fault = section()
+    backlash: Backlash = section()
+    profile: TorqueProfileSettings = section()
+    tooth: Tooth = section()
 
     @property
     def decimation(self) -> int:
@@ -278,6 +255,38 @@ class Parameters:
         flat = self.to_flat()
         flat.update(check_names(overrides, "override"))
         return from_flat(flat)
+
+
+def _section_types() -> dict[str, type]:
+    """Section name → its dataclass, read off the annotations of :class:`Parameters`."""
+    hints = get_type_hints(Parameters)
+    return {f.name: hints[f.name] for f in fields(Parameters) if "defaults" in f.metadata}
+
+
+def _schema() -> dict[str, Spec]:
+    """Every dotted name with its :class:`Spec`, in the order of the fields."""
+    sections = _section_types()
+    schema: dict[str, Spec] = {}
+    for top in fields(Parameters):
+        if top.name not in sections:
+            schema[top.name] = top.metadata["spec"]
+            continue
+        defaults, index = top.metadata["defaults"], top.metadata["index"]
+        for f in fields(sections[top.name]):
+            spec: Spec = f.metadata["spec"]
+            default = defaults.get(f.name, spec.default)
+            if default is None:
+                raise TypeError(f"{top.name}.{f.name} has no default")
+            schema[f"{top.name}.{f.name}"] = replace(spec, default=default, doc=spec.doc.replace("{i}", str(index)))
+    return schema
+
+
+#: The schema: every dotted name, its default, unit, doc and rule (DESIGN.md's order).
+#: Sources beside the numbers, PyBaMM style.
+SCHEMA: dict[str, Spec] = _schema()
+
+#: The paper's values (Table 1 and section 4 text) as a flat mapping of dotted names.
+PAPER_TABLE_1: dict[str, Any] = {key: spec.default for key, spec in SCHEMA.items()}
 
 
 def nominal_contact_ratio(p: Parameters) -> float:
@@ -312,9 +321,8 @@ def _coerce(key: str, raw: Any) -> Any:
     spec = SCHEMA[key]
     rule = spec.rule
     if rule == "choice":
-        choices = _CHOICES[key]
-        if raw not in choices:
-            raise ConfigError(key, f"must be one of {', '.join(choices)} (got {raw!r})")
+        if raw not in spec.choices:
+            raise ConfigError(key, f"must be one of {', '.join(spec.choices)} (got {raw!r})")
         return raw
     if rule == "bool":
         if isinstance(raw, bool):
@@ -425,26 +433,15 @@ def from_flat(values: Mapping[str, Any]) -> Parameters:
     flat.update(check_names(values, "parameter"))
     checked = {key: _coerce(key, flat[key]) for key in SCHEMA}
     sections: dict[str, dict[str, Any]] = {}
+    top: dict[str, Any] = {}
     for key, value in checked.items():
         section, _, name = key.partition(".")
         if name:
             sections.setdefault(section, {})[name] = value
-    built: dict[str, Any] = {
-        "pinion": GearBody(**sections["pinion"]),
-        "gear": GearBody(**sections["gear"]),
-        "mesh": Mesh(**sections["mesh"]),
-        "load": Load(**sections["load"]),
-        "sensor": Sensor(**sections["sensor"]),
-        "integrator": Integrator(**sections["integrator"]),
-        "output": Output(**sections["output"]),
-        "initial": Initial(**sections["initial"]),
-        "rig": Rig(**sections["rig"]),
-        "fault": Fault(**sections["fault"]),
-        "backlash": Backlash(**sections["backlash"]),
-        "profile": Profile(**sections["profile"]),
-        "tooth": Tooth(**sections["tooth"]),
-    }
-    params = Parameters(model=checked["model"], **built)
+        else:
+            top[key] = value
+    built = {name: cls(**sections[name]) for name, cls in _section_types().items()}
+    params = Parameters(**top, **built)
     _check_physics(params)
     return params
 
@@ -534,10 +531,10 @@ __all__ = [
     "Mesh",
     "Output",
     "Parameters",
-    "Profile",
-    "Rig",
+    "RigSettings",
     "Sensor",
     "Tooth",
+    "TorqueProfileSettings",
     "check_names",
     "default_params",
     "flatten",

@@ -2,8 +2,9 @@
 
 :class:`Simulator` validates once, packs the parameters into the kernel's constants vector,
 holds the state, and advances it through :func:`gear_rig_sim.model.dynamics.advance` (numba, nogil)
-in whole output samples. Every sink (ROS transport, MCAP recorder, Rerun viewer, CSV/NPZ
-export) consumes the same :class:`SampleBlock`.
+in whole output samples. The kernel compiles (or loads from numba's cache) on the first
+:meth:`Simulator.advance`, so making a simulator is cheap. Every sink (ROS transport, MCAP
+recorder, Rerun viewer, CSV/NPZ export) consumes the same :class:`SampleBlock`.
 """
 
 from __future__ import annotations
@@ -16,12 +17,13 @@ import numpy as np
 
 from gear_rig_sim.errors import ConfigError, SimulationError
 from gear_rig_sim.model import dynamics as dyn
-from gear_rig_sim.model.faults import fault_terms
-from gear_rig_sim.model.geometry import MODEL_CODES, TORSIONAL, mesh_geometry, path_of_addenda
+from gear_rig_sim.model.constants import pack_constants
+from gear_rig_sim.model.geometry import MODEL_CODES, TORSIONAL
 from gear_rig_sim.model.params import MODELS, Parameters
-from gear_rig_sim.model.profiles import TorqueProfile
 from gear_rig_sim.model.sensors import SensorChain
 from gear_rig_sim.model.signals import N_CHANNELS, SampleBlock
+from gear_rig_sim.model.steady_state import steady_state
+from gear_rig_sim.model.torque_profile import TorqueProfile
 
 ProgressCallback = Callable[[int, int], None]
 
@@ -32,66 +34,6 @@ _STATUS_TEXT = {
     "too soft for the load: the pressure angle of eq. 3 no longer exists)",
     dyn.NOT_FINITE: "the state became non-finite (the integration diverged)",
 }
-
-
-def pack_constants(params: Parameters, model: str) -> np.ndarray:
-    """The kernel's constants vector (SI) for ``params`` and ``model``."""
-    p, g, mesh = params.pinion, params.gear, params.mesh
-    rb = p.base_radius + g.base_radius
-    cos_a0 = rb / mesh.center_distance  # eq. 29
-    sin_a0 = math.sqrt(1.0 - cos_a0 * cos_a0)
-    # The torsional model of Umezawa et al. (eqs. 37-38) has no eccentricity.
-    e1 = 0.0 if model == "torsional" else p.eccentricity
-    e2 = 0.0 if model == "torsional" else g.eccentricity
-    c = np.zeros(dyn.N_CONSTANTS)
-    c[[dyn.C_M1, dyn.C_I1, dyn.C_E1, dyn.C_K1, dyn.C_C1, dyn.C_CT1, dyn.C_R1, dyn.C_PHASE]] = (
-        p.mass, p.inertia, e1, p.bearing_stiffness, p.radial_damping, p.torsional_damping,
-        p.base_radius, p.teeth / (2.0 * math.pi),
-    )
-    c[[dyn.C_M2, dyn.C_I2, dyn.C_E2, dyn.C_K2, dyn.C_C2, dyn.C_CT2, dyn.C_R2, dyn.C_TEETH2]] = (
-        g.mass, g.inertia, e2, g.bearing_stiffness, g.radial_damping, g.torsional_damping,
-        g.base_radius, g.teeth,
-    )
-    c[dyn.C_D] = mesh.center_distance
-    c[dyn.C_RB] = rb
-    c[dyn.C_INV_PB] = 1.0 / mesh.base_pitch
-    c[dyn.C_PATH] = path_of_addenda(p.addendum_radius, p.base_radius, g.addendum_radius, g.base_radius)
-    c[dyn.C_KL] = mesh.stiffness_one_pair
-    c[dyn.C_KU] = mesh.stiffness_two_pair
-    c[dyn.C_CM] = mesh.damping
-    c[dyn.C_RS] = params.sensor.radius
-    c[dyn.C_DT] = params.integrator.dt
-    c[dyn.C_BETA] = params.integrator.beta
-    c[dyn.C_GAMMA] = params.integrator.gamma
-    c[dyn.C_TOL] = params.integrator.tolerance
-    c[dyn.C_MAXIT] = params.integrator.max_iterations
-    c[dyn.C_COSA0] = cos_a0
-    c[dyn.C_SINA0] = sin_a0
-    active, tooth, teeth, reduction, error = fault_terms(params)
-    if active:
-        c[[dyn.C_FAULT, dyn.C_F_TOOTH, dyn.C_F_TEETH, dyn.C_F_REDUCTION, dyn.C_F_ERROR]] = (
-            1.0, tooth, teeth, reduction, error,
-        )
-    if params.backlash.enabled:
-        c[dyn.C_BACKLASH] = 1.0
-        c[dyn.C_BL_WIDTH] = params.backlash.width
-    return c
-
-
-def steady_speed(params: Parameters, torque: float) -> float:
-    """Pinion speed (rad/s) at which constant ``torque`` (N m) balances torsional damping.
-
-    At steady state the mean mesh force F satisfies ct2 θ̇2 + R2 F = 0 (eq. 18) and
-    ct1 θ̇1 + R1 F = M (eq. 15) with θ̇2 = -(R1/R2) θ̇1, so θ̇1 = M / (ct1 + ct2 (R1/R2)²).
-    """
-    ratio = params.pinion.base_radius / params.gear.base_radius
-    damping = params.pinion.torsional_damping + params.gear.torsional_damping * ratio**2
-    if damping <= 0.0:
-        raise ConfigError(
-            "initial.state",
-            "a steady state needs torsional damping (with ct1 = ct2 = 0 the speed grows without bound)",
-        )
-    return torque / damping
 
 
 class Simulator:
@@ -115,13 +57,13 @@ class Simulator:
         self.sample_period = params.sample_period
         self.dt = params.integrator.dt
         self._torque = params.load.drive_torque
-        self._torque_changed = False
         self._profile = TorqueProfile.from_params(params)
-        self._state = np.zeros(dyn.N_STATE)
         self._index = 0
         if params.initial.state == "steady":
-            self._set_steady_state()
-        self._refresh_acceleration()
+            self._state = steady_state(params, self._constants, self._code, self._torque)
+        else:
+            self._state = np.zeros(dyn.N_STATE)
+        self._stale_acceleration = True  # q̈ is solved on the first advance (the kernel compiles then)
 
     # --- state --------------------------------------------------------------------------
     @property
@@ -152,10 +94,10 @@ class Simulator:
         self._profile = None
         if value != self._torque:
             self._torque = value
-            self._torque_changed = True  # q̈ is re-solved before the next step (never mid-kernel)
+            self._stale_acceleration = True  # q̈ is re-solved before the next step (never mid-kernel)
 
     def start_torque_profile(self, kind: str, torque: float, start: float, duration: float) -> None:
-        """Begin a ``step`` or ``ramp`` (gear_rig_sim.model.profiles) from the present torque to
+        """Begin a ``step`` or ``ramp`` (gear_rig_sim.model.torque_profile) from the present torque to
         ``torque`` (N m), ``start`` s from now, ramps lasting ``duration`` s; ``none`` ends a
         running profile."""
         if kind == "none":
@@ -206,54 +148,13 @@ class Simulator:
         st[dyn.S_V : dyn.S_V + 6] = v_arr
         r1, r2 = self.params.pinion.base_radius, self.params.gear.base_radius
         st[dyn.S_U] = float(Fraction(r1) * Fraction(q_arr[2]) + Fraction(r2) * Fraction(q_arr[5]))
-        self._refresh_acceleration()
+        self._stale_acceleration = True
 
     def _refresh_acceleration(self) -> None:
+        """Solve q̈ for the present state and torque (a zero-length kernel call)."""
+        self._stale_acceleration = False
         status = dyn.newmark_steps(self._state, self._constants, self._code, self._torque, 0.0, 1)
         self._check(status)
-
-    def _set_steady_state(self) -> None:
-        """The loaded steady state: constant speed, bearings deflected by the mean mesh force.
-
-        Fixed-point iteration of the static balance k1 (x1, y1) = -F ∇δ, k2 (x2, y2) = F ∇δ
-        (eqs. 13-14, 16-17 without inertia and damping) with δ = F / k̄, k̄ the cycle-mean
-        stiffness at the current contact ratio.
-        """
-        p = self.params
-        omega1 = steady_speed(p, self._torque)
-        r1, r2 = p.pinion.base_radius, p.gear.base_radius
-        omega2 = -r1 / r2 * omega1
-        force = -p.gear.torsional_damping * omega2 / r2  # eq. 18 at steady state
-        c = self._constants
-        k1, k2 = p.pinion.bearing_stiffness, p.gear.bearing_stiffness
-        kl, ku = p.mesh.stiffness_one_pair, p.mesh.stiffness_two_pair
-        x1 = y1 = x2 = y2 = 0.0
-        u = 0.0
-        for _ in range(200):
-            delta0, gx, gy, _, _, ell = mesh_geometry(
-                self._code, x1, y1, x2, y2, 0.0, c[dyn.C_D], c[dyn.C_RB], c[dyn.C_COSA0], c[dyn.C_SINA0]
-            )
-            if not math.isfinite(ell):
-                raise ConfigError(
-                    "initial.state", "no steady state: the bearings are too soft for the load"
-                )
-            two_pair = min(max((c[dyn.C_PATH] - ell) * c[dyn.C_INV_PB] - 1.0, 0.0), 1.0)
-            k_mean = ku * two_pair + kl * (1.0 - two_pair)
-            u = force / k_mean - delta0  # δ(q, u) = δ0(q) + u
-            if self._code == TORSIONAL:
-                break
-            new = (force * gx / k1, force * gy / k1, -force * gx / k2, -force * gy / k2)
-            change = max(abs(a - b) for a, b in zip(new, (x1, y1, x2, y2)))
-            x1, y1, x2, y2 = new
-            if change < 1e-16:
-                break
-        st = self._state
-        st[:] = 0.0
-        st[[dyn.S_Q, dyn.S_Q + 1, dyn.S_Q + 3, dyn.S_Q + 4]] = (x1, y1, x2, y2)
-        st[dyn.S_Q + 5] = u / r2  # θ1 = 0, so u = R2 θ2
-        st[dyn.S_U] = u
-        st[dyn.S_V + 2] = omega1
-        st[dyn.S_V + 5] = omega2
 
     # --- advancing ----------------------------------------------------------------------
     def advance(self, n_samples: int) -> SampleBlock:
@@ -269,7 +170,7 @@ class Simulator:
             for count, torque in self._profile.segments(first, n_samples, self.sample_period):
                 if torque != self._torque:
                     self._torque = torque
-                    self._torque_changed = True
+                    self._stale_acceleration = True
                 parts.append(self._advance_raw(count))
             raw = np.concatenate(parts, axis=1) if parts else self._advance_raw(0)
             if n_samples and self._torque == self._profile.final and self.time > self._profile.end:
@@ -281,8 +182,7 @@ class Simulator:
 
     def _advance_raw(self, n_samples: int) -> np.ndarray:
         """The kernel's rows for the next ``n_samples`` output samples (``oversampling`` each)."""
-        if self._torque_changed:
-            self._torque_changed = False
+        if self._stale_acceleration:
             self._refresh_acceleration()
         over = self._sensors.oversampling
         raw = np.empty((N_CHANNELS, n_samples * over))

@@ -25,7 +25,8 @@ from typing import Any
 import numpy as np
 
 from gear_rig_sim.model.params import Parameters, default_params, nominal_contact_ratio
-from gear_rig_sim.model.simulator import SampleBlock, Simulator, steady_speed
+from gear_rig_sim.model.simulator import SampleBlock, Simulator
+from gear_rig_sim.model.steady_state import steady_speed
 from gear_rig_sim.paper.reference import ReferenceModel
 from gear_rig_sim.progress import ProgressBar
 

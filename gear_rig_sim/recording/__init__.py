@@ -1,2 +1,3 @@
-"""Files: the MCAP recorder (rosbag2 layout, ``recorder`` over the chunk writer ``mcapfile``),
-its reader (``dataset``) and CSV/NPZ export (``export``)."""
+"""Files: the MCAP recording (``sink`` the rig's topics, ``recorder`` the rosbag2 layout over the
+chunk writer ``mcapfile``, ``rosbag2`` its metadata, ``batch`` the batch loop), its reader
+(``dataset``) and CSV/NPZ export (``export``)."""

@@ -32,7 +32,7 @@ from mcap.stream_reader import StreamReader
 
 from gear_rig_sim.errors import DatasetError
 from gear_rig_sim.model.params import Parameters, from_flat
-from gear_rig_sim.recording.recorder import METADATA_NAME, parse_run_metadata
+from gear_rig_sim.recording.rosbag2 import METADATA_NAME, parse_run_metadata
 from gear_rig_sim.ros.messages import TOPICS, TYPESTORE, signals_block
 
 SIGNALS_TYPE = TOPICS["signals"].msgtype

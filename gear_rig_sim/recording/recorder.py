@@ -10,17 +10,20 @@ Layout (the ``ros2`` MCAP profile, as rosbag2_storage_mcap writes it):
   (RIHS01);
 - messages serialized with the type store's CDR serializer; log and publish times are the
   *simulation* time in integer nanoseconds, so ``ros2 bag play`` replays the rig's time line;
-- zstd-compressed chunks bounded in time: a chunk is closed once it spans
+- zstd-compressed chunks bounded in time (:class:`ChunkPolicy`): a chunk is closed once it spans
   :data:`CHUNK_SPAN_NS` of simulated time (1 s) *or* has been open for :data:`CHUNK_WALL_S` of
   wall-clock time (1 s), whichever comes first (and at :data:`CHUNK_BYTES` at the latest). A
   process that dies loses at most the chunk in progress: about one second of data;
 - a ``rosbag2`` metadata record (``serialized_metadata``, version 9) written on close, as
   rosbag2 does, so ``ros2 bag info`` reads QoS, distro and message counts.
 
-Writing runs on one background thread that owns the container writer
-(:class:`~gear_rig_sim.recording.mcapfile.McapFileWriter`): the caller queues messages (or, for sample
-blocks, the block itself); the thread serializes, builds and compresses chunks (zstandard
-releases the GIL), which overlaps with the numba kernel (``nogil``) of a batch run.
+The rosbag2 metadata itself is built by :mod:`gear_rig_sim.recording.rosbag2`.
+
+Writing runs on one background :class:`~gear_rig_sim.worker.Worker` thread that owns the
+container writer (:class:`~gear_rig_sim.recording.mcapfile.McapFileWriter`): the caller queues
+messages (or, for sample blocks, a function that builds them); the thread serializes, builds and
+compresses chunks (zstandard releases the GIL), which overlaps with the numba kernel (``nogil``)
+of a batch run.
 
 Lifecycle (rosbags' writer style): ``__init__`` validates and refuses to overwrite, :meth:`open`,
 :meth:`Recorder.add_channel` returns a handle, :meth:`Recorder.write`, :meth:`Recorder.close`
@@ -30,37 +33,22 @@ Lifecycle (rosbags' writer style): ``__init__`` validates and refuses to overwri
 
 from __future__ import annotations
 
-import contextlib
-import json
 import os
-import queue
-import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from types import TracebackType
-from typing import IO, Any, Protocol
-
-import numpy as np
-import yaml
+from typing import IO, Any, TypeVar
 
 from gear_rig_sim import __version__
 from gear_rig_sim.errors import RecorderError
-from gear_rig_sim.interrupts import StopRequest, stop_on_signals
-from gear_rig_sim.model.params import SCHEMA, Parameters
-from gear_rig_sim.model.signals import CHANNELS, INDEX
 from gear_rig_sim.recording.mcapfile import ZSTD_LEVEL, McapFileWriter
-from gear_rig_sim.ros.messages import (
-    NODE_NAME,
-    OK,
-    TOPICS,
-    TYPESTORE,
-    QosProfile,
-    diagnostics_msg,
-    resolve_topic,
-)
-from gear_rig_sim.ros.schedule import MessageSchedule, Outgoing, stamp_ns
+from gear_rig_sim.recording.rosbag2 import channel_metadata, offered_qos, serialized_metadata
+from gear_rig_sim.ros.messages import TYPESTORE
+from gear_rig_sim.worker import Worker, WorkerError
+
+T = TypeVar("T")
 
 NS_PER_S = 1_000_000_000
 
@@ -71,92 +59,39 @@ CHUNK_WALL_S = 1.0
 #: Largest uncompressed chunk, bytes (bounds memory whatever the time bounds say).
 CHUNK_BYTES = 64 * 1024 * 1024
 
-#: The ROS distribution the files claim (the type store's).
-ROS_DISTRO = "jazzy"
-#: rosbag2 metadata version of Jazzy (QoS enums spelt as strings).
-ROSBAG2_VERSION = 9
-
-#: Name of the metadata record with the run's parameters, model, version and labels.
-METADATA_NAME = "gear_rig_sim"
-#: Keys of that record besides the parameters' own dotted names (which it holds verbatim).
-VERSION_KEY = "gear_rig_sim.version"
-CHANNELS_KEY = "gear_rig_sim.channels"
-OVERRIDES_KEY = "gear_rig_sim.overrides"
-CONFIG_KEY = "gear_rig_sim.config_file"
-LABEL_PREFIX = "label."
-
-_INFINITE = {"sec": 9223372036, "nsec": 854775807}  # RMW_DURATION_INFINITE
 _QUEUE_DEPTH = 32  # pending operations before write() blocks (back-pressure, memory)
 
+#: One message as the writer thread takes it: (channel id, log ns, publish ns, CDR bytes).
+_Entry = tuple[int, int, int, bytes | memoryview]
 
-def offered_qos(reliability: str = "reliable", durability: str = "volatile") -> list[dict[str, Any]]:
-    """The offered QoS of one publisher as rosbag2 records it from discovery (version 9).
 
-    Discovery carries no history or depth, so rosbag2 records ``unknown`` / 0 there.
+@dataclass(frozen=True)
+class ChunkPolicy:
+    """When the chunk in progress is closed: at whichever bound it reaches first.
+
+    Args:
+        span_ns: largest simulated time span of one chunk, ns.
+        wall_s: largest wall-clock time a chunk stays open, s.
+        max_bytes: largest uncompressed chunk, bytes.
     """
-    return [
-        {
-            "history": "unknown",
-            "depth": 0,
-            "reliability": reliability,
-            "durability": durability,
-            "deadline": dict(_INFINITE),
-            "lifespan": dict(_INFINITE),
-            "liveliness": "automatic",
-            "liveliness_lease_duration": dict(_INFINITE),
-            "avoid_ros_namespace_conventions": False,
-        }
-    ]
 
+    span_ns: int = CHUNK_SPAN_NS
+    wall_s: float = CHUNK_WALL_S
+    max_bytes: int = CHUNK_BYTES
 
-def run_metadata(
-    flat_parameters: Mapping[str, Any],
-    labels: Mapping[str, Any] | None = None,
-    overrides: Mapping[str, Any] | None = None,
-    config_file: str = "",
-    channels: tuple[str, ...] = (),
-) -> dict[str, str]:
-    """The :data:`METADATA_NAME` record: one key per parameter (its dotted name, the value
-    JSON-encoded unless it is a string), ``label.<name>`` per label, the package version, the
-    overrides (JSON) and the config file name."""
-    record = {key: _encode_value(value) for key, value in flat_parameters.items()}
-    record[VERSION_KEY] = __version__
-    record[CHANNELS_KEY] = ",".join(channels)
-    record[OVERRIDES_KEY] = json.dumps(dict(overrides or {}), sort_keys=True)
-    record[CONFIG_KEY] = config_file
-    for name, value in (labels or {}).items():
-        record[f"{LABEL_PREFIX}{name}"] = str(value)
-    return record
+    def __post_init__(self) -> None:
+        if self.span_ns <= 0 or self.wall_s <= 0.0 or self.max_bytes <= 0:
+            raise RecorderError("chunk bounds (span, wall time, bytes) must be positive")
 
+    def full(self, start_ns: int, size: int, opened: float, log_ns: int, nbytes: int, now: float) -> bool:
+        """Whether the open chunk (earliest log time ``start_ns``, ``size`` bytes, opened at
+        monotonic time ``opened`` s) must be closed before a message of ``nbytes`` bytes logged
+        at ``log_ns`` is added, ``now`` being the monotonic time, s."""
+        return log_ns - start_ns >= self.span_ns or now - opened >= self.wall_s or size + nbytes > self.max_bytes
 
-def parse_run_metadata(record: Mapping[str, str]) -> tuple[dict[str, Any], dict[str, str], dict[str, str]]:
-    """Split a :data:`METADATA_NAME` record into (parameters, labels, other keys)."""
-    parameters: dict[str, Any] = {}
-    labels: dict[str, str] = {}
-    other: dict[str, str] = {}
-    for key, text in record.items():
-        if key.startswith(LABEL_PREFIX):
-            labels[key[len(LABEL_PREFIX):]] = text
-        elif key in SCHEMA:
-            parameters[key] = _decode_value(text)
-        else:
-            other[key] = text
-    return parameters, labels, other
-
-
-def _encode_value(value: Any) -> str:
-    return value if isinstance(value, str) else json.dumps(value)
-
-
-def _decode_value(text: str) -> Any:
-    try:
-        return json.loads(text)
-    except ValueError:
-        return text
-
-
-def _yaml(value: Any) -> str:
-    return str(yaml.safe_dump(value, sort_keys=False, default_flow_style=False))
+    def wall_left(self, opened: float, now: float) -> float:
+        """How long a chunk opened at monotonic time ``opened`` may stay open after ``now``, s."""
+        return max(0.0, opened + self.wall_s - now)
 
 
 @dataclass(frozen=True)
@@ -173,13 +108,16 @@ class Channel:
 class _Counts:
     """What the writer thread has written: per-channel counts and the log-time range (ns)."""
 
-    messages: dict[int, int]
+    messages: dict[int, int] = field(default_factory=dict)
     start_ns: int | None = None
     end_ns: int | None = None
 
-
-class _Stop:
-    """Queue sentinel: finish the file and end the thread."""
+    def add(self, channel_id: int, log_ns: int) -> None:
+        self.messages[channel_id] = self.messages.get(channel_id, 0) + 1
+        if self.start_ns is None or log_ns < self.start_ns:
+            self.start_ns = log_ns
+        if self.end_ns is None or log_ns > self.end_ns:
+            self.end_ns = log_ns
 
 
 class Recorder:
@@ -189,9 +127,8 @@ class Recorder:
         path: the ``.mcap`` file to create; an existing file is never overwritten.
         atomic: write to a temporary name beside ``path`` and rename on a successful close,
             so ``path`` only ever holds a complete file (sweeps use this).
-        chunk_span_ns: largest simulated time span of one chunk, ns.
-        chunk_wall_s: largest wall-clock time a chunk stays open, s.
-        chunk_bytes: largest uncompressed chunk, bytes.
+        chunks: when a chunk is closed (default: :data:`CHUNK_SPAN_NS`, :data:`CHUNK_WALL_S`,
+            :data:`CHUNK_BYTES`).
         zstd_level: compression level of the chunks (default :data:`~gear_rig_sim.recording.mcapfile.ZSTD_LEVEL`).
         custom_data: string pairs for the ``custom_data`` of the rosbag2 metadata.
     """
@@ -201,9 +138,7 @@ class Recorder:
         path: str | Path,
         *,
         atomic: bool = False,
-        chunk_span_ns: int = CHUNK_SPAN_NS,
-        chunk_wall_s: float = CHUNK_WALL_S,
-        chunk_bytes: int = CHUNK_BYTES,
+        chunks: ChunkPolicy | None = None,
         zstd_level: int = ZSTD_LEVEL,
         custom_data: Mapping[str, str] | None = None,
     ) -> None:
@@ -214,25 +149,20 @@ class Recorder:
             raise RecorderError(f"{self.path}: exists already, not overwriting")
         if not self.path.parent.is_dir():
             raise RecorderError(f"{self.path}: the folder {self.path.parent} does not exist")
-        if chunk_span_ns <= 0 or chunk_wall_s <= 0.0 or chunk_bytes <= 0:
-            raise RecorderError("chunk bounds (span, wall time, bytes) must be positive")
         self.atomic = atomic
         self.write_path = (
             self.path.with_name(f".{self.path.name}.{os.getpid()}.part") if atomic else self.path
         )
-        self._chunk_span_ns = int(chunk_span_ns)
-        self._chunk_wall_s = float(chunk_wall_s)
-        self._chunk_bytes = int(chunk_bytes)
+        self.chunks = chunks if chunks is not None else ChunkPolicy()
         self._zstd_level = int(zstd_level)
         self._custom_data = {str(k): str(v) for k, v in (custom_data or {}).items()}
         self._stream: IO[bytes] | None = None
         self._writer: McapFileWriter | None = None
-        self._queue: queue.Queue[Any] = queue.Queue(maxsize=_QUEUE_DEPTH)
-        self._thread: threading.Thread | None = None
-        self._error: BaseException | None = None
+        self._worker: Worker | None = None
         self._channels: dict[str, Channel] = {}
         self._schemas: dict[str, int] = {}
-        self._counts = _Counts(messages={})
+        self._counts = _Counts()  # writer thread only
+        self._chunk_opened = 0.0  # writer thread only: monotonic time the open chunk began, s
         self._closed = False
 
     # -- lifecycle -------------------------------------------------------------------------
@@ -247,30 +177,37 @@ class Recorder:
             self._stream = open(self.write_path, "xb")  # noqa: SIM115 - closed in close()
         except OSError as exc:
             raise RecorderError(f"{self.write_path}: cannot create ({exc.strerror})") from None
-        self._writer = McapFileWriter(self._stream, self._zstd_level)
+        writer = McapFileWriter(self._stream, self._zstd_level)
+        self._writer = writer
         try:
-            self._writer.start(profile="ros2", library=f"gear_rig_sim/{__version__}")
+            writer.start(profile="ros2", library=f"gear_rig_sim/{__version__}")
         except OSError as exc:
             raise RecorderError(f"{self.write_path}: cannot write ({exc.strerror})") from None
-        self._thread = threading.Thread(
-            target=self._run, name=f"mcap-writer:{self.path.name}", daemon=True
+        self._worker = Worker(
+            f"mcap-writer:{self.path.name}",
+            _QUEUE_DEPTH,
+            idle_timeout=self._wall_left,
+            on_idle=writer.close_chunk,
         )
-        self._thread.start()
 
     def close(self) -> None:
         """Finish the file (rosbag2 metadata, summary, indexes) and close it; safe to repeat."""
         if self._closed:
             return
         self._closed = True
-        if self._writer is None:
+        worker = self._worker
+        if worker is None:
             return
-        if self._thread is not None and self._thread.is_alive():
-            self._queue.put(_Stop())
-            self._thread.join()
-        if self._stream is not None:
-            self._stream.close()
-        if self._error is not None:
-            raise RecorderError(f"{self.write_path}: writing failed ({self._error})") from self._error
+        try:
+            try:
+                worker.submit(self._finish)
+                worker.close()
+            except WorkerError as exc:
+                raise self._failed(exc) from (exc.__cause__ or exc)
+        finally:
+            worker.close(discard=True)  # ends the thread if finishing failed; no-op otherwise
+            if self._stream is not None:
+                self._stream.close()
         if self.atomic:
             os.replace(self.write_path, self.path)
 
@@ -279,10 +216,8 @@ class Recorder:
         if self._closed:
             return
         self._closed = True
-        if self._thread is not None and self._thread.is_alive():
-            self._error = self._error or RecorderError("aborted")
-            self._queue.put(_Stop())
-            self._thread.join()
+        if self._worker is not None:
+            self._worker.close(discard=True)
         if self._stream is not None:
             self._stream.close()
         if self.atomic and self.write_path.exists():
@@ -315,7 +250,7 @@ class Recorder:
             msgtype: ``pkg/msg/Type``, e.g. ``std_msgs/msg/Float64MultiArray``.
             qos: offered QoS profiles (default: one reliable, volatile publisher).
         """
-        self._check_open()
+        self._live()
         if topic in self._channels:
             raise RecorderError(f"{self.path}: topic {topic} is already registered")
         if not topic.startswith("/"):
@@ -328,543 +263,133 @@ class Recorder:
             text, _ = TYPESTORE.generate_msgdef(msgtype, ros_version=2)
             schema_id = self._call(lambda w: w.add_schema(msgtype, "ros2msg", text.encode()))
             self._schemas[msgtype] = schema_id
-        metadata = {
-            "offered_qos_profiles": _yaml(profiles),
-            "topic_type_hash": TYPESTORE.hash_rihs01(msgtype),
-        }
+        metadata = channel_metadata(msgtype, profiles)
         channel_id = self._call(lambda w: w.add_channel(topic, "cdr", schema_id, metadata))
         channel = Channel(channel_id, topic, msgtype, tuple(profiles))
         self._channels[topic] = channel
         return channel
 
-    def channel(self, topic: str) -> Channel:
-        """The handle of a registered topic."""
-        try:
-            return self._channels[topic]
-        except KeyError:
-            raise RecorderError(f"{self.path}: topic {topic} was not registered") from None
-
-    def write(
-        self,
-        channel: Channel | str,
-        message: object,
-        log_time_ns: int,
-        publish_time_ns: int | None = None,
-    ) -> None:
+    def write(self, channel: Channel, message: object, log_time_ns: int, publish_time_ns: int | None = None) -> None:
         """Serialize a type-store message (CDR) and queue it.
 
         Args:
-            channel: the handle from :meth:`add_channel`, or its topic name.
+            channel: the handle from :meth:`add_channel`.
             message: an instance of the channel type's class of :data:`TYPESTORE`.
             log_time_ns: simulation time, ns.
             publish_time_ns: defaults to ``log_time_ns``.
         """
-        handle = channel if isinstance(channel, Channel) else self.channel(channel)
-        try:
-            data = TYPESTORE.serialize_cdr(message, handle.msgtype)
-        except Exception as exc:  # the serializer raises many kinds
-            raise RecorderError(
-                f"{self.path}: cannot serialize a {type(message).__name__} as {handle.msgtype} "
-                f"on {handle.topic} ({exc})"
-            ) from exc
-        self._enqueue(handle, data, log_time_ns, publish_time_ns)
+        data = self._serialize_one(channel, message)
+        log = self._log_time(channel, log_time_ns)
+        entry = (channel.id, log, log if publish_time_ns is None else int(publish_time_ns), data)
+        self._submit(lambda w: self._write_entries(w, [entry]))
 
     def write_serialized_batch(self, entries: Sequence[tuple[Channel, bytes, int]]) -> None:
         """Queue several already CDR-serialized messages at once: ``(channel, data,
         log_time_ns)`` each (publish time = log time), in one queue operation."""
-        batch = []
+        batch: list[_Entry] = []
         for handle, data, log_time_ns in entries:
-            log = int(log_time_ns)
-            if log < 0:
-                raise RecorderError(f"{self.path}: negative log time {log} ns on {handle.topic}")
+            log = self._log_time(handle, log_time_ns)
             batch.append((handle.id, log, log, data))
-        self._check_open()
-        self._put(("batch", batch))
-
-    def _serialize(self, entries: Sequence[tuple[Channel, object, int]]) -> list[tuple[int, int, int, Any]]:
-        batch = []
-        for handle, message, log_time_ns in entries:
-            log = int(log_time_ns)
-            if log < 0:
-                raise RecorderError(f"{self.path}: negative log time {log} ns on {handle.topic}")
-            try:
-                data = TYPESTORE.serialize_cdr(message, handle.msgtype)
-            except Exception as exc:  # the serializer raises many kinds
-                raise RecorderError(
-                    f"{self.path}: cannot serialize a {type(message).__name__} as "
-                    f"{handle.msgtype} on {handle.topic} ({exc})"
-                ) from exc
-            batch.append((handle.id, log, log, data))
-        return batch
+        self._submit(lambda w: self._write_entries(w, batch))
 
     def write_deferred(self, build: Callable[[], Sequence[tuple[Channel, object, int]]]) -> None:
         """Queue ``build``; the writer thread calls it and writes the ``(channel, message,
         log_time_ns)`` entries it returns, so building and serializing leave the caller's thread
         (the batch path: the caller goes back to the kernel at once). ``build`` must only read
         data that nobody changes afterwards."""
-        self._check_open()
-        self._put(("deferred", build))
-
-    def write_serialized(
-        self,
-        channel: Channel,
-        data: bytes | memoryview,
-        log_time_ns: int,
-        publish_time_ns: int | None = None,
-    ) -> None:
-        """Queue one already CDR-serialized message (times in ns; the bytes are copied)."""
-        self._enqueue(channel, bytes(data), log_time_ns, publish_time_ns)
+        self._submit(lambda w: self._write_entries(w, self._serialize(build())))
 
     def add_metadata(self, name: str, data: Mapping[str, str]) -> None:
         """Write a metadata record (string pairs) into the file now."""
-        self._check_open()
         record = {str(k): str(v) for k, v in data.items()}
-        self._put(("meta", name, record))
+        self._submit(lambda w: w.add_metadata(name, record))
 
     def add_attachment(
         self, name: str, data: bytes, media_type: str = "application/octet-stream", log_time_ns: int = 0
     ) -> None:
         """Attach a file (e.g. the parameter file) with a log time (ns)."""
-        self._check_open()
-        self._put(("attach", name, bytes(data), media_type, int(log_time_ns)))
-
-    def flush(self) -> None:
-        """Close the chunk in progress and push everything to the operating system."""
-        self._check_open()
-        self._put(("flush",))
-
-    @property
-    def message_count(self) -> int:
-        """Messages written to the file so far (queued ones excluded)."""
-        return sum(self._counts.messages.values())
+        content, log = bytes(data), int(log_time_ns)
+        self._submit(lambda w: w.add_attachment(log, time.time_ns(), name, media_type, content))
 
     # -- internals ---------------------------------------------------------------------------
 
-    def _enqueue(
-        self, channel: Channel, data: bytes | memoryview, log_time_ns: int, publish_time_ns: int | None
-    ) -> None:
-        self._check_open()
-        log = int(log_time_ns)
-        if log < 0:
-            raise RecorderError(f"{self.path}: negative log time {log} ns on {channel.topic}")
-        pub = log if publish_time_ns is None else int(publish_time_ns)
-        self._put(("batch", [(channel.id, log, pub, data)]))
-
-    def _check_open(self) -> None:
-        if self._writer is None:
+    def _live(self) -> tuple[Worker, McapFileWriter]:
+        """The worker and the container writer of an open recorder."""
+        if self._worker is None or self._writer is None:
             raise RecorderError(f"{self.path}: recorder not open (call open() or use 'with')")
         if self._closed:
             raise RecorderError(f"{self.path}: recorder already closed")
-        if self._error is not None:
-            raise RecorderError(f"{self.write_path}: writing failed ({self._error})") from self._error
+        return self._worker, self._writer
 
-    def _call(self, op: Any) -> Any:
-        """Run ``op(writer)`` on the writer thread and wait for its result."""
-        box: list[Any] = []
-        done = threading.Event()
-        self._put(("call", op, box, done))
-        while not done.wait(0.1):
-            if self._thread is None or not self._thread.is_alive():
-                break
-        if self._error is not None or not box:
-            raise RecorderError(f"{self.write_path}: writing failed ({self._error})") from self._error
-        return box[0]
+    def _failed(self, exc: WorkerError) -> RecorderError:
+        """The recorder's error for a failure of the writer thread."""
+        return RecorderError(f"{self.write_path}: writing failed ({exc})")
 
-    def _put(self, item: Any) -> None:
-        while True:
-            try:
-                self._queue.put(item, timeout=0.1)
-                return
-            except queue.Full:
-                if self._thread is None or not self._thread.is_alive():
-                    raise RecorderError(
-                        f"{self.write_path}: writing failed ({self._error})"
-                    ) from self._error
+    def _submit(self, job: Callable[[McapFileWriter], object]) -> None:
+        """Queue ``job(writer)`` for the writer thread."""
+        worker, writer = self._live()
+        try:
+            worker.submit(lambda: job(writer))
+        except WorkerError as exc:
+            raise self._failed(exc) from (exc.__cause__ or exc)
 
-    def _run(self) -> None:
-        """The writer thread: owns the container writer, applies the chunk bounds."""
+    def _call(self, job: Callable[[McapFileWriter], T]) -> T:
+        """Run ``job(writer)`` on the writer thread and wait for its result."""
+        worker, writer = self._live()
+        try:
+            return worker.call(lambda: job(writer))
+        except WorkerError as exc:
+            raise self._failed(exc) from (exc.__cause__ or exc)
+
+    def _log_time(self, channel: Channel, log_time_ns: int) -> int:
+        log = int(log_time_ns)
+        if log < 0:
+            raise RecorderError(f"{self.path}: negative log time {log} ns on {channel.topic}")
+        return log
+
+    def _serialize_one(self, channel: Channel, message: object) -> bytes | memoryview:
+        try:
+            data: bytes | memoryview = TYPESTORE.serialize_cdr(message, channel.msgtype)
+        except Exception as exc:  # the serializer raises many kinds
+            raise RecorderError(
+                f"{self.path}: cannot serialize a {type(message).__name__} as {channel.msgtype} "
+                f"on {channel.topic} ({exc})"
+            ) from exc
+        return data
+
+    def _serialize(self, entries: Sequence[tuple[Channel, object, int]]) -> list[_Entry]:
+        batch: list[_Entry] = []
+        for handle, message, log_time_ns in entries:
+            log = self._log_time(handle, log_time_ns)
+            batch.append((handle.id, log, log, self._serialize_one(handle, message)))
+        return batch
+
+    def _write_entries(self, writer: McapFileWriter, entries: Sequence[_Entry]) -> None:
+        """Writer thread: add messages, closing the chunk in progress where the policy says."""
+        chunks, counts = self.chunks, self._counts
+        for channel_id, log, pub, data in entries:
+            size = writer.chunk_bytes
+            if size and chunks.full(writer.chunk_start_ns, size, self._chunk_opened, log, len(data), time.monotonic()):
+                writer.close_chunk()
+            if not writer.chunk_bytes:
+                self._chunk_opened = time.monotonic()
+            writer.add_message(channel_id, log, pub, data)
+            counts.add(channel_id, log)
+
+    def _wall_left(self) -> float | None:
+        """Writer thread: how long it may wait for the next job before closing the chunk in
+        progress, s (``None``: no chunk open)."""
+        writer = self._writer
+        if writer is None or not writer.chunk_bytes:
+            return None
+        return self.chunks.wall_left(self._chunk_opened, time.monotonic())
+
+    def _finish(self) -> None:
+        """Writer thread: the rosbag2 metadata record, then the summary and footer."""
         writer = self._writer
         assert writer is not None
         counts = self._counts
-        chunk_opened = 0.0
-        try:
-            while True:
-                timeout = None
-                if writer.chunk_bytes:
-                    timeout = max(0.0, chunk_opened + self._chunk_wall_s - time.monotonic())
-                try:
-                    item = self._queue.get(timeout=timeout)
-                except queue.Empty:
-                    writer.close_chunk()
-                    continue
-                if isinstance(item, _Stop):
-                    if self._error is None:
-                        writer.add_metadata("rosbag2", {"serialized_metadata": self._bag_metadata()})
-                        writer.finish()
-                    return
-                kind = item[0]
-                if kind in ("batch", "deferred"):
-                    batch = item[1] if kind == "batch" else self._serialize(item[1]())
-                    for channel_id, log, pub, data in batch:
-                        if writer.chunk_bytes and (
-                            log - writer.chunk_start_ns >= self._chunk_span_ns
-                            or time.monotonic() - chunk_opened >= self._chunk_wall_s
-                            or writer.chunk_bytes + len(data) > self._chunk_bytes
-                        ):
-                            writer.close_chunk()
-                        if not writer.chunk_bytes:
-                            chunk_opened = time.monotonic()
-                        writer.add_message(channel_id, log, pub, data)
-                        counts.messages[channel_id] = counts.messages.get(channel_id, 0) + 1
-                        if counts.start_ns is None or log < counts.start_ns:
-                            counts.start_ns = log
-                        if counts.end_ns is None or log > counts.end_ns:
-                            counts.end_ns = log
-                elif kind == "flush":
-                    writer.close_chunk()
-                elif kind == "meta":
-                    writer.add_metadata(item[1], item[2])
-                elif kind == "attach":
-                    _, name, data, media_type, log = item
-                    writer.add_attachment(log, time.time_ns(), name, media_type, data)
-                elif kind == "call":
-                    _, op, box, done = item
-                    box.append(op(writer))
-                    done.set()
-        except BaseException as exc:  # noqa: BLE001 - handed to the caller's thread
-            self._error = exc
-            while True:  # release callers waiting on a full queue or a call
-                try:
-                    item = self._queue.get_nowait()
-                except queue.Empty:
-                    break
-                if isinstance(item, tuple) and item[0] == "call":
-                    item[3].set()
-
-    def _bag_metadata(self) -> str:
-        """The rosbag2 ``serialized_metadata`` YAML (version 9), as rosbag2 writes on close."""
-        counts = self._counts
-        start = counts.start_ns or 0
-        duration = (counts.end_ns or 0) - start
-        total = sum(counts.messages.values())
-        name = self.path.name
-        info = {
-            "version": ROSBAG2_VERSION,
-            "storage_identifier": "mcap",
-            "duration": {"nanoseconds": duration},
-            "starting_time": {"nanoseconds_since_epoch": start},
-            "message_count": total,
-            "topics_with_message_count": [
-                {
-                    "topic_metadata": {
-                        "name": ch.topic,
-                        "type": ch.msgtype,
-                        "serialization_format": "cdr",
-                        "offered_qos_profiles": [dict(p) for p in ch.qos],
-                        "type_description_hash": TYPESTORE.hash_rihs01(ch.msgtype),
-                    },
-                    "message_count": counts.messages.get(ch.id, 0),
-                }
-                for ch in self._channels.values()
-            ],
-            "compression_format": "",
-            "compression_mode": "",
-            "relative_file_paths": [name],
-            "files": [
-                {
-                    "path": name,
-                    "starting_time": {"nanoseconds_since_epoch": start},
-                    "duration": {"nanoseconds": duration},
-                    "message_count": total,
-                }
-            ],
-            "custom_data": dict(self._custom_data),
-            "ros_distro": ROS_DISTRO,
-        }
-        return _yaml(info)
-
-
-# -- the sample-block sink -----------------------------------------------------------------
-
-
-def _spec_qos(qos: QosProfile) -> list[dict[str, Any]]:
-    return offered_qos(
-        "reliable" if qos.reliable else "best_effort",
-        "transient_local" if qos.transient_local else "volatile",
-    )
-
-
-class _Block(Protocol):
-    """What :meth:`BlockRecorder.write` needs of a sample block."""
-
-    @property
-    def data(self) -> np.ndarray: ...
-
-    @property
-    def sample_period(self) -> float: ...
-
-
-class BlockRecorder:
-    """The recorder sink: the live node's topics (DESIGN.md) into an MCAP file.
-
-    - Live (:meth:`write_messages`): the messages the rig published, as it published them
-      (its :class:`~gear_rig_sim.ros.schedule.MessageSchedule`, its ``/diagnostics``).
-    - Batch (:meth:`write`): sample blocks cut at the live rig's ticks (``output.sample_rate /
-      rig.tick_rate`` samples, on the global sample index, so the layout does not depend on how
-      the caller cuts its blocks), each through the same schedule; ``/diagnostics`` once per
-      simulated second.
-
-    Log time = the simulation time of the sample a message describes (ns).
-
-    Opening writes the :data:`METADATA_NAME` record (parameters, labels, version) first, then
-    attaches the resolved parameters (``parameters.yaml``, loadable with ``--config``) and the
-    config file, if any.
-
-    Args:
-        path: the ``.mcap`` file to create.
-        params: the resolved parameters of the run.
-        labels: scenario labels (name → value), stored as strings.
-        overrides: the ``--set`` overrides of the run (stored as JSON).
-        config_path: the parameter file the run started from (attached verbatim).
-        atomic, zstd_level: see :class:`Recorder`.
-        resolve: a topic name as the node resolves it (``~/x`` → ``/<ns>/<node>/x``; default:
-            the node ``gear_rig`` without namespace).
-    """
-
-    def __init__(
-        self,
-        path: str | Path,
-        params: Parameters,
-        *,
-        labels: Mapping[str, Any] | None = None,
-        overrides: Mapping[str, Any] | None = None,
-        config_path: str | Path | None = None,
-        atomic: bool = False,
-        zstd_level: int = ZSTD_LEVEL,
-        resolve: Callable[[str], str] = resolve_topic,
-    ) -> None:
-        self.params = params
-        self._resolve = resolve
-        self._schedule = MessageSchedule(params)
-        self.labels = {str(k): str(v) for k, v in (labels or {}).items()}
-        self.overrides = dict(overrides or {})
-        self.config_path = Path(config_path) if config_path is not None else None
-        if self.config_path is not None and not self.config_path.is_file():
-            raise RecorderError(f"{self.config_path}: the config file to attach does not exist")
-        custom = {"model": params.model, VERSION_KEY: __version__}
-        custom.update({f"{LABEL_PREFIX}{k}": v for k, v in self.labels.items()})
-        self.recorder = Recorder(path, atomic=atomic, zstd_level=zstd_level, custom_data=custom)
-        rate = params.output.sample_rate
-        self.samples_per_message = max(1, round(rate / params.rig.tick_rate))
-        self.diagnostics_every = max(1, round(rate))
-        self._period = params.sample_period
-        self._handles: dict[str, Channel] = {}
-        self._samples = 0
-        self._started = 0.0
-
-    @property
-    def path(self) -> Path:
-        """The final file name."""
-        return self.recorder.path
-
-    @property
-    def samples(self) -> int:
-        """Samples written so far."""
-        return self._samples
-
-    def open(self) -> None:
-        """Open the file, register the topics, write the metadata and attachments."""
-        rec = self.recorder
-        rec.open()
-        for key, spec in TOPICS.items():
-            if spec.incoming or (key == "clock" and not self.params.rig.publish_clock):
-                continue
-            self._handles[key] = rec.add_channel(self._resolve(spec.name), spec.msgtype, _spec_qos(spec.qos))
-        flat = self.params.to_flat()
-        config = str(self.config_path) if self.config_path is not None else ""
-        rec.add_metadata(
-            METADATA_NAME, run_metadata(flat, self.labels, self.overrides, config, CHANNELS)
-        )
-        resolved = _yaml({NODE_NAME: {"ros__parameters": unflatten(flat)}})
-        rec.add_attachment("parameters.yaml", resolved.encode(), "application/yaml")
-        if self.config_path is not None:
-            try:
-                text = self.config_path.read_bytes()
-            except OSError as exc:
-                raise RecorderError(f"{self.config_path}: cannot read ({exc.strerror})") from None
-            rec.add_attachment(self.config_path.name, text, "application/yaml")
-        self._started = time.perf_counter()
-
-    def write(self, block: _Block, torque: float | None = None) -> None:
-        """Record one sample block (rows in :data:`CHANNELS` order; not to be changed after).
-
-        The messages are built and serialized on the writer thread.
-
-        Args:
-            block: a :class:`~gear_rig_sim.model.simulator.SampleBlock` (or anything with ``data``).
-            torque: the drive torque in force during the block, N m (default: the parameter).
-        """
-        data = np.asarray(block.data, dtype=np.float64)
-        if data.ndim != 2 or data.shape[0] != len(CHANNELS):
-            raise RecorderError(f"a sample block must have shape ({len(CHANNELS)}, n), not {data.shape}")
-        if data.shape[1] == 0:
-            return
-        torque = self.params.load.drive_torque if torque is None else float(torque)
-        samples = self._samples
-        self.recorder.write_deferred(lambda: self._messages(data, torque, samples))
-        self._samples += data.shape[1]
-
-    def write_messages(self, messages: Sequence[Outgoing]) -> None:
-        """Record messages the live rig published, as the very bytes it sent, in their order
-        (written by the writer thread); ``~/signals`` messages count as recorded samples."""
-        h = self._handles
-        self.recorder.write_serialized_batch([(h[m.key], m.cdr, m.stamp) for m in messages if m.key in h])
-        self._samples += sum(int(m.msg.layout.dim[1].size) for m in messages if m.key == "signals")
-
-    def _messages(self, data: np.ndarray, torque: float, samples: int) -> list[tuple[Channel, object, int]]:
-        """The messages of one block, cut at the ticks, in log-time order (writer thread)."""
-        n = data.shape[1]
-        first = round(float(data[INDEX["t"], 0]) / self._period)
-        index = first + np.arange(n)
-        cuts = [int(c) for c in np.flatnonzero(index % self.samples_per_message == 0) if c > 0]
-        h = self._handles
-        entries: list[tuple[Channel, object, int]] = []
-        for a, b in zip([0, *cuts], [*cuts, n]):
-            tick: list[tuple[Channel, object, int]] = []
-            for offset in np.flatnonzero(index[a:b] % self.diagnostics_every == 0):
-                col = a + int(offset)
-                t = float(data[INDEX["t"], col])
-                tick.append((h["diagnostics"], self._diagnostics(t, samples + col), stamp_ns(t)))
-            tick.extend((h[m.key], m.msg, m.stamp) for m in self._schedule.messages(data[:, a:b], first + a, torque))
-            entries.extend(sorted(tick, key=lambda entry: entry[2]))  # stable: signals, clock last
-        return entries
-
-    def _diagnostics(self, t: float, samples: int) -> object:
-        wall = time.perf_counter() - self._started
-        simulated = samples * self._period
-        return diagnostics_msg(
-            t,
-            OK,
-            "batch recording",
-            {
-                "mode": "batch",
-                "real_time_factor": simulated / wall if wall > 0.0 else 0.0,
-                "samples_written": samples,
-            },
-        )
-
-    def close(self) -> None:
-        """Finish the file; safe to repeat."""
-        self.recorder.close()
-
-    def abort(self) -> None:
-        """Stop without finishing (an ``atomic`` recording leaves no file)."""
-        self.recorder.abort()
-
-    def __enter__(self) -> BlockRecorder:
-        self.open()
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        if exc is not None and self.recorder.atomic:
-            self.abort()
-        else:
-            self.close()
-
-
-def unflatten(flat: Mapping[str, Any]) -> dict[str, Any]:
-    """Dotted names to nested mappings (the inverse of :func:`gear_rig_sim.model.params.flatten`)."""
-    tree: dict[str, Any] = {}
-    for key, value in flat.items():
-        node = tree
-        *parents, leaf = key.split(".")
-        for part in parents:
-            node = node.setdefault(part, {})
-        node[leaf] = value
-    return tree
-
-
-# -- batch recording -------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class RecordResult:
-    """What :func:`record_simulation` did."""
-
-    path: Path
-    samples: int  #: output samples recorded
-    simulated: float  #: simulated time recorded, s
-    wall_time: float  #: s
-    interrupted: bool  #: SIGINT/SIGTERM ended the run early (the file is still complete)
-
-
-#: Samples per kernel call in :func:`record_simulation` (50 ms at 50 kHz): small enough that
-#: the writer thread, which overlaps the next kernel call, has little left at the end.
-BLOCK_SAMPLES = 2500
-
-
-def record_simulation(
-    params: Parameters,
-    out_path: str | Path,
-    duration: float,
-    *,
-    labels: Mapping[str, Any] | None = None,
-    overrides: Mapping[str, Any] | None = None,
-    config_path: str | Path | None = None,
-    progress: Callable[[int, int], None] | None = None,
-    atomic: bool = False,
-    catch_signals: bool = True,
-    extra_sinks: Sequence[Any] = (),
-) -> RecordResult:
-    """Run the simulator as fast as it goes and record the run (``simulate --out FILE.mcap``).
-
-    Args:
-        params: the resolved parameters.
-        out_path: the ``.mcap`` file to create (never overwritten).
-        duration: simulated time to run, s.
-        labels, overrides, config_path: stored in the file (see :class:`BlockRecorder`).
-        progress: ``progress(done, total)`` in samples, after each block.
-        atomic: write under a temporary name, rename when complete.
-        catch_signals: SIGINT/SIGTERM stop the run and finish the file (main thread only);
-            the result then says ``interrupted``.
-        extra_sinks: objects with ``write(block)`` and ``close()`` (e.g. the Rerun viewer) fed
-            the same blocks; closed at the end.
-
-    Raises:
-        RecorderError: the file cannot be written.
-        SimulationError: the integration failed (the file keeps what was computed, unless
-            ``atomic``).
-    """
-    from gear_rig_sim.model.simulator import Simulator, samples_in
-
-    sim = Simulator(params)
-    total = samples_in(duration, sim.sample_period)
-    sink = BlockRecorder(
-        out_path, params, labels=labels, overrides=overrides, config_path=config_path, atomic=atomic
-    )
-    step = max(sink.samples_per_message, BLOCK_SAMPLES // sink.samples_per_message * sink.samples_per_message)
-    started = time.perf_counter()
-    done = 0
-    try:
-        stop = StopRequest()
-        with stop_on_signals(stop.set) if catch_signals else contextlib.nullcontext(), sink:
-            while done < total and not stop.is_set():
-                n = min(step, total - done)
-                block = sim.advance(n)
-                sink.write(block, sim.torque)
-                for extra in extra_sinks:
-                    extra.write(block)
-                done += n
-                if progress is not None:
-                    progress(done, total)
-    finally:
-        for extra in extra_sinks:
-            extra.close()
-    return RecordResult(
-        sink.path, done, done * sim.sample_period, time.perf_counter() - started, stop.is_set()
-    )
+        topics = [(ch, counts.messages.get(ch.id, 0)) for ch in self._channels.values()]
+        text = serialized_metadata(self.path.name, topics, counts.start_ns, counts.end_ns, self._custom_data)
+        writer.add_metadata("rosbag2", {"serialized_metadata": text})
+        writer.finish()

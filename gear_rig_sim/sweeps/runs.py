@@ -74,7 +74,7 @@ def run_one(spec: RunSpec, out_dir: str | Path) -> dict[str, Any]:
     write error gives a ``failed`` row with the reason.
     """
     from gear_rig_sim.model.params import load_params
-    from gear_rig_sim.recording.recorder import record_simulation
+    from gear_rig_sim.recording.batch import record_simulation
 
     started = time.perf_counter()
     try:
@@ -125,7 +125,7 @@ def warm_up() -> float:
     a 1 ms run into a temporary folder; returns the seconds it took. Executors call this once
     per worker process, so no run pays it."""
     from gear_rig_sim.model.params import load_params
-    from gear_rig_sim.recording.recorder import record_simulation
+    from gear_rig_sim.recording.batch import record_simulation
 
     started = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="gear_rig_sim-warm-") as scratch:

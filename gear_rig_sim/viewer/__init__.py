@@ -1,2 +1,4 @@
-"""Live and saved views in Rerun: the sink that streams sample blocks (``sink``) and the involute
-outlines of the animated gear pair (``gear_profile``). rerun-sdk is imported by ``sink`` only."""
+"""Live and saved views in Rerun: the sink that streams sample blocks (``sink``), what it logs
+(``scene``), its modes (``modes``), the min/max reduction (``decimation``), reading a recording
+back (``rrd``) and the involute outlines of the gear pair (``gear_profile``). rerun-sdk is
+imported only when a sink, scene or blueprint is made, or a recording read."""

@@ -1,4 +1,4 @@
-"""Drive-torque profiles (issue 7): steps and ramps in batch runs; a command ends a profile."""
+"""Drive-torque profiles: steps and ramps in batch runs; a command ends a profile."""
 
 from __future__ import annotations
 
@@ -7,8 +7,9 @@ import pytest
 
 from gear_rig_sim.errors import ConfigError
 from gear_rig_sim.model.params import load_params
-from gear_rig_sim.model.profiles import TorqueProfile
-from gear_rig_sim.model.simulator import Simulator, steady_speed
+from gear_rig_sim.model.simulator import Simulator
+from gear_rig_sim.model.steady_state import steady_speed
+from gear_rig_sim.model.torque_profile import TorqueProfile
 
 STEADY = {"initial.state": "steady", "load.drive_torque": 20.0}
 

@@ -1,0 +1,87 @@
+"""The background worker: order, back-pressure, results, and failures relayed to the caller."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import pytest
+
+from gear_rig_sim.worker import Worker, WorkerError
+
+
+def test_jobs_run_in_order_and_call_returns_after_them() -> None:
+    seen: list[int] = []
+    worker = Worker("test", depth=2)
+    for i in range(20):
+        worker.submit(lambda i=i: seen.append(i))
+    assert worker.call(lambda: len(seen)) == 20
+    worker.close()
+    assert seen == list(range(20))
+    assert threading.current_thread().name != "test"
+
+
+def test_a_full_queue_blocks_the_caller() -> None:
+    gate = threading.Event()
+    worker = Worker("test", depth=1)
+    worker.submit(gate.wait)  # taken by the thread, which then waits
+    worker.submit(lambda: None)  # fills the queue
+    blocked = threading.Thread(target=worker.submit, args=(lambda: None,))
+    blocked.start()
+    blocked.join(0.3)
+    assert blocked.is_alive()
+    gate.set()
+    blocked.join(2.0)
+    assert not blocked.is_alive()
+    worker.close()
+
+
+def test_a_failure_reaches_the_next_call_and_later_jobs_are_dropped() -> None:
+    ran: list[str] = []
+    worker = Worker("test", depth=4)
+
+    def fail() -> None:
+        raise OSError("disk full")
+
+    worker.submit(fail)
+    with pytest.raises(WorkerError, match="disk full") as info:
+        for _ in range(100):
+            worker.submit(lambda: ran.append("late"))
+            time.sleep(0.01)
+    assert isinstance(info.value.__cause__, OSError)
+    assert not worker.alive
+    with pytest.raises(WorkerError, match="disk full"):
+        worker.close()
+    assert ran.count("late") < 100
+
+
+def test_call_relays_the_job_exception() -> None:
+    def boom() -> int:
+        raise ValueError("boom")
+
+    worker = Worker("test", depth=4)
+    with pytest.raises(WorkerError, match="boom"):
+        worker.call(boom)
+    worker.close(discard=True)
+
+
+def test_idle_callback_runs_when_no_job_arrives() -> None:
+    idle = threading.Event()
+    worker = Worker("test", depth=4, idle_timeout=lambda: 0.05, on_idle=idle.set)
+    assert idle.wait(2.0)
+    worker.close()
+
+
+def test_discard_drops_queued_jobs() -> None:
+    gate = threading.Event()
+    ran: list[int] = []
+    worker = Worker("test", depth=8)
+    worker.submit(gate.wait)
+    for i in range(5):
+        worker.submit(lambda i=i: ran.append(i))
+    closer = threading.Thread(target=worker.close, kwargs={"discard": True})
+    closer.start()
+    time.sleep(0.1)
+    gate.set()
+    closer.join(2.0)
+    assert ran == []
