@@ -38,7 +38,7 @@ sys.path[:0] = [str(ROOT), str(ROOT / "test")]
 import conftest  # noqa: F401  (this process: LOCALHOST discovery, a domain of its own)
 from rig_helpers import HAVE_RCLPY, make_client, start_rig, stop_rig, unique_domain
 
-from gear_rig_sim.model.signals import INDEX
+from gear_rig_sim.model.channels import INDEX
 
 TICK = 0.01  # s, the default rig.tick_rate of 100 Hz
 

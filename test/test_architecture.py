@@ -111,7 +111,7 @@ def test_help_imports_no_heavy_module() -> None:
 def test_kernel_output_rows_are_the_channel_table() -> None:
     """The numba kernel writes rows by constants; they must name the channels of the contract."""
     from gear_rig_sim.model import dynamics as dyn
-    from gear_rig_sim.model.signals import CHANNELS, INDEX
+    from gear_rig_sim.model.channels import CHANNELS, INDEX
 
     rows = {
         "t": dyn.OUT_T, "accel_x": dyn.OUT_ACC_X, "accel_y": dyn.OUT_ACC_Y, "accel_t": dyn.OUT_ACC_T,

@@ -14,7 +14,7 @@ from gear_rig_sim.errors import ConfigError
 from gear_rig_sim.model.faults import unbalance_response
 from gear_rig_sim.model.mesh import mesh_cycle, mesh_phase
 from gear_rig_sim.model.params import load_params
-from gear_rig_sim.model.signals import CHANNELS
+from gear_rig_sim.model.channels import CHANNELS
 from gear_rig_sim.model.simulator import SampleBlock, Simulator
 from gear_rig_sim.paper.reference import ReferenceModel, reference_trajectory
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from gear_rig_sim.model.signals import CHANNELS, INDEX, N_CHANNELS
+from gear_rig_sim.model.channels import CHANNELS, INDEX, N_CHANNELS
 from gear_rig_sim.ros import messages as m
 
 

@@ -20,7 +20,7 @@ import pytest
 
 from gear_rig_sim.cli.run import build_node_parser as build_parser
 from gear_rig_sim.model.params import Parameters, load_params
-from gear_rig_sim.model.signals import INDEX
+from gear_rig_sim.model.channels import INDEX
 from gear_rig_sim.ros import messages as m
 from gear_rig_sim.ros.messages import TopicSpec
 from gear_rig_sim.ros.pacing import MAX_CATCHUP_TICKS

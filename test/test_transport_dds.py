@@ -18,7 +18,7 @@ from cyclonedds.builtin import BuiltinDataReader, BuiltinTopicDcpsParticipant, B
 from cyclonedds.domain import DomainParticipant
 from cyclonedds.qos import Policy
 
-from gear_rig_sim.model.signals import N_CHANNELS
+from gear_rig_sim.model.channels import N_CHANNELS
 from gear_rig_sim.ros import messages as m
 from gear_rig_sim.ros.messages import TOPICS, TYPESTORE, TopicSpec
 from gear_rig_sim.ros.transport import dds

@@ -89,12 +89,12 @@ SPLIT_MARGIN = 1e-6
 
 OK, NOT_CONVERGED, BAD_GEOMETRY, NOT_FINITE = 0, 1, 2, 3
 
-# --- rows of an output sample (must match signals.CHANNELS) ------------------------------
+# --- rows of an output sample (must match channels.CHANNELS) ------------------------------
 OUT_T, OUT_Q, OUT_V = 0, 1, 7
 OUT_ACC_X, OUT_ACC_Y, OUT_ACC_T, OUT_ACC_R = 13, 14, 15, 16
 OUT_ALPHA, OUT_MP, OUT_DELTA, OUT_KM, OUT_FORCE = 17, 18, 19, 20, 21
 OUT_CONTACT = 22
-#: Rows the kernel writes; the rows after them (signals.CHANNELS) are the sensor stage's.
+#: Rows the kernel writes; the rows after them (channels.CHANNELS) are the sensor stage's.
 N_OUT = 23
 
 
@@ -112,230 +112,318 @@ def _solve_block(inv_a, inv_s, b, c, r0, r1, r2):  # type: ignore[no-untyped-def
     return (r0 - b * x2) * inv_a, (r1 - c * x2) * inv_a, x2
 
 
+@inline_kernel
+def _choose_part(model, mesh, fault, left, restart, split, q, theta1_lo, u0, v, a, m_p):  # type: ignore[no-untyped-def]
+    """The next part of a step: its length and mesh stiffness (the sub-step choice).
+
+    A part runs to the end of the step unless the predicted rotation (a' = a) crosses a change
+    of contact, where it ends (``restart``: the next part, of zero length, re-solves the
+    acceleration with the new stiffness). Far from a change (by more than the phase a step
+    sweeps plus CONTACT_RATIO_DRIFT) the last step's contact ratio decides; near one, the
+    predicted configuration's does. The stiffness is the square wave's at the part's mid-phase,
+    or (a part ending at a crossing) at its start; a faulty tooth changes it only at the changes
+    of contact.
+
+    ``mesh`` and ``fault`` are the tuples of :func:`_mesh_constants`; ``m_p`` is the contact
+    ratio at the end of the last step (0: not known yet).
+
+    Returns:
+        (status, h, k_m, k_e, restart): the part's length (s), its mesh stiffness (N/m) and
+        profile-error force (N, zero without a fault), and whether a re-solve must follow.
+    """
+    d, rb, cos_a0, sin_a0, _cm, path, inv_pb, kl, ku, cycles_per_rad = mesh
+    faulty, f_tooth, f_teeth, f_reduction, f_error, _backlash, _width = fault
+    cycle0 = 0.0
+    if faulty:
+        cycle0, phase0 = mesh_cycle(q[2], theta1_lo, cycles_per_rad)
+    else:
+        phase0 = mesh_phase(q[2], theta1_lo, cycles_per_rad)
+    h = left
+    dphase = (h * v[2] + 0.5 * h * h * a[2]) * cycles_per_rad
+    margin = 2.0 * abs(dphase) + CONTACT_RATIO_DRIFT
+    if m_p <= 0.0 or abs(phase0 - (m_p - 1.0)) < margin or min(phase0, 1.0 - phase0) < margin:
+        ell_p = mesh_geometry(
+            model, q[0] + h * v[0], q[1] + h * v[1], q[3] + h * v[3], q[4] + h * v[4], u0, d, rb, cos_a0, sin_a0
+        )[5]
+        if not math.isfinite(ell_p):
+            return BAD_GEOMETRY, 0.0, 0.0, 0.0, False
+        m_p = contact_ratio(ell_p, path, inv_pb)
+    frac = crossing_fraction(phase0, dphase, m_p) if split else 1.0
+    at = 0.5 * dphase  # where in the part the stiffness is taken, cycles from its start
+    if restart:
+        h = 0.0  # q and q̇ are continuous at a change of contact, q̈ jumps: re-solve it
+        restart = False
+    elif SPLIT_MARGIN < frac < 1.0 - SPLIT_MARGIN:
+        h = left * frac  # end this part at the crossing, with the stiffness before it
+        restart = True
+        at = 0.0
+    km = mesh_stiffness(phase_at(phase0, at), m_p, kl, ku)
+    ke = 0.0
+    if faulty:
+        km, ke = faulty_mesh_stiffness(phase0 + at, cycle0, m_p, kl, ku, f_tooth, f_teeth, f_reduction, f_error)
+    return OK, h, km, ke, restart
+
+
+@inline_kernel
+def _newmark_positions(q, disp, a, bdt2):  # type: ignore[no-untyped-def]
+    """x1, y1, x2, y2 (m) and the rotations dθ1, dθ2 (rad) of a step whose end acceleration is
+    ``a``: q' = q + disp + βΔt² a' with disp = Δt v + (1/2-β)Δt² a from the step's start."""
+    return (
+        q[0] + disp[0] + bdt2 * a[0], q[1] + disp[1] + bdt2 * a[1],
+        q[3] + disp[3] + bdt2 * a[3], q[4] + disp[4] + bdt2 * a[4],
+        disp[2] + bdt2 * a[2], disp[5] + bdt2 * a[5],
+    )
+
+
+@inline_kernel
+def _newmark_velocities(vel, a, gdt):  # type: ignore[no-untyped-def]
+    """q̇' = vel + γΔt a', vel = v + (1-γ)Δt a from the step's start."""
+    return (
+        vel[0] + gdt * a[0], vel[1] + gdt * a[1], vel[2] + gdt * a[2],
+        vel[3] + gdt * a[3], vel[4] + gdt * a[4], vel[5] + gdt * a[5],
+    )
+
+
+@inline_kernel
+def _tangent(wheel1, wheel2, theta1, theta2, gdt, bdt2, gx, gy, whole_step, whole_step_factors):  # type: ignore[no-untyped-def]
+    """The iteration matrix D + s g gᵀ, frozen at the predictor: per wheel the mass matrix of
+    eq. 27 + γΔt C + βΔt² K (D, block diagonal), plus the mesh's rank-one term along the
+    gradient g = ∂δ/∂q (eq. 23), inverted by Sherman-Morrison.
+
+    Returns:
+        (blocks, ecc, z, gz): each wheel's factors (1/a, 1/Schur, b, c) of
+        :func:`_block_inverse`; sin θ, cos θ of the eccentric wheels (0 without eccentricity);
+        z = D⁻¹ g and gᵀ z.
+    """
+    m1, e1, j1, k1, c1, ct1, r1 = wheel1
+    m2, e2, j2, k2, c2, ct2, r2 = wheel2
+    s1 = co1 = s2 = co2 = 0.0
+    if e1 != 0.0:
+        s1, co1 = math.sin(theta1), math.cos(theta1)
+    if e2 != 0.0:
+        s2, co2 = math.sin(theta2), math.cos(theta2)
+    b1, cc1 = -m1 * e1 * s1, m1 * e1 * co1
+    b2, cc2 = -m2 * e2 * s2, m2 * e2 * co2
+    if whole_step:
+        ia1, is1, ia2, is2 = whole_step_factors
+    else:
+        ia1, is1 = _block_inverse(m1 + gdt * c1 + bdt2 * k1, b1, cc1, j1 + gdt * ct1)
+        ia2, is2 = _block_inverse(m2 + gdt * c2 + bdt2 * k2, b2, cc2, j2 + gdt * ct2)
+    z0, z1, z2 = _solve_block(ia1, is1, b1, cc1, -gx, -gy, r1)
+    z3, z4, z5 = _solve_block(ia2, is2, b2, cc2, gx, gy, r2)
+    gz = -gx * z0 - gy * z1 + r1 * z2 + gx * z3 + gy * z4 + r2 * z5
+    return (ia1, is1, b1, cc1, ia2, is2, b2, cc2), (s1, co1, s2, co2), (z0, z1, z2, z3, z4, z5), gz
+
+
+@inline_kernel
+def _newton(  # type: ignore[no-untyped-def]
+    model, wheel1, wheel2, mesh, fault, solver, torque, q, u0, disp, vel, a, gdt, bdt2, km, ke, geometry, tangent,
+    verify, accept,
+):
+    """Solve the step's residuals (eqs. 13-18, typos corrected, see the module docstring) for
+    the end acceleration by the modified Newton iteration, from the predictor ``a``.
+
+    ``geometry`` is (δ, ∂δ/∂x2, ∂δ/∂y2, ℓ) at the predictor. Stops on Hairer's estimate of the
+    remaining error; a first correction is accepted up to ``accept`` (S_ACCEPT, from the
+    contraction rate measured earlier) unless ``verify`` asks to re-measure the rate.
+
+    Returns:
+        (status, iterations, a', ℓ at the solution, the new ``accept``).
+    """
+    m1, e1, j1, k1, c1, ct1, r1 = wheel1
+    m2, e2, j2, k2, c2, ct2, r2 = wheel2
+    d, rb, cos_a0, sin_a0, cm, _path, _inv_pb, _kl, _ku, _cycles = mesh
+    faulty, _tooth, _teeth, _reduction, _error, backlash, bl = fault
+    tol, max_it = solver
+    blocks, ecc, z, gz = tangent
+    ia1, is1, b1, cc1, ia2, is2, b2, cc2 = blocks
+    s1, co1, s2, co2 = ecc
+    z0, z1, z2, z3, z4, z5 = z
+    delta, gx, gy, ell = geometry
+    a0, a1, a2, a3, a4, a5 = a
+    mesh_s = gdt * cm + bdt2 * km  # s of the rank-one term
+    touching = True  # the tangent's contact: with the mesh term or (separated) without
+    if backlash and contact_force(delta, 0.0, km, ke, cm, bl)[1] == SEPARATED:
+        touching = False
+        mesh_s = 0.0
+    mesh_gain = mesh_s / (1.0 + mesh_s * gz)  # Sherman-Morrison: J⁻¹ = D⁻¹ - D⁻¹g gᵀD⁻¹ s/(1+s gᵀz)
+
+    last = 1.0
+    it = 0
+    while it < max_it:
+        it += 1
+        if it > 1:
+            qx1, qy1, qx2, qy2, dth1, dth2 = _newmark_positions(q, disp, (a0, a1, a2, a3, a4, a5), bdt2)
+            delta, gx, gy, _cos_a, _sin_a, ell = mesh_geometry(
+                model, qx1, qy1, qx2, qy2, u0 + r1 * dth1 + r2 * dth2, d, rb, cos_a0, sin_a0
+            )
+            if not math.isfinite(ell):
+                return BAD_GEOMETRY, it, (a0, a1, a2, a3, a4, a5), ell, accept
+        else:
+            qx1, qy1, qx2, qy2, dth1, dth2 = _newmark_positions(q, disp, (a0, a1, a2, a3, a4, a5), bdt2)
+        vx1, vy1, vt1, vx2, vy2, vt2 = _newmark_velocities(vel, (a0, a1, a2, a3, a4, a5), gdt)
+        ddelta = gx * (vx2 - vx1) + gy * (vy2 - vy1) + r1 * vt1 + r2 * vt2
+        if backlash:
+            force, state = contact_force(delta, ddelta, km, ke, cm, bl)
+            if (state != SEPARATED) != touching:  # the contact changed: so does the tangent
+                touching = not touching
+                mesh_s = gdt * cm + bdt2 * km if touching else 0.0
+                mesh_gain = mesh_s / (1.0 + mesh_s * gz)
+        elif faulty:
+            force = km * delta - ke + cm * ddelta  # Σ k_i (δ - e_i) + c_m δ̇, N
+        else:
+            force = km * delta + cm * ddelta  # mesh force k_m δ + c_m δ̇, N
+        # Residuals of eqs. 13-18; δ,x1 = -gx, δ,y1 = -gy.
+        res0 = m1 * (a0 - e1 * (a2 * s1 + vt1 * vt1 * co1)) + c1 * vx1 + k1 * qx1 - force * gx
+        res1 = m1 * (a1 + e1 * (a2 * co1 - vt1 * vt1 * s1)) + c1 * vy1 + k1 * qy1 - force * gy
+        res2 = j1 * a2 - m1 * e1 * (a0 * s1 - a1 * co1) + ct1 * vt1 + force * r1 - torque
+        res3 = m2 * (a3 - e2 * (a5 * s2 + vt2 * vt2 * co2)) + c2 * vx2 + k2 * qx2 + force * gx
+        res4 = m2 * (a4 + e2 * (a5 * co2 - vt2 * vt2 * s2)) + c2 * vy2 + k2 * qy2 + force * gy
+        res5 = j2 * a5 - m2 * e2 * (a3 * s2 - a4 * co2) + ct2 * vt2 + force * r2
+        # Newton correction Δa = -J⁻¹ res = D⁻¹g (mesh_gain gᵀ D⁻¹res) - D⁻¹res.
+        y0, y1, y2 = _solve_block(ia1, is1, b1, cc1, res0, res1, res2)
+        y3, y4, y5 = _solve_block(ia2, is2, b2, cc2, res3, res4, res5)
+        along_g = mesh_gain * (-gx * y0 - gy * y1 + r1 * y2 + gx * y3 + gy * y4 + r2 * y5)
+        d0, d1, d2 = along_g * z0 - y0, along_g * z1 - y1, along_g * z2 - y2
+        d3, d4, d5 = along_g * z3 - y3, along_g * z4 - y4, along_g * z5 - y5
+        a0, a1, a2, a3, a4, a5 = a0 + d0, a1 + d1, a2 + d2, a3 + d3, a4 + d4, a5 + d5
+        # Size of the correction relative to the accelerations, translations and rotations
+        # apart (floor 1 m/s² or 1 rad/s²).
+        err_t = max(abs(d0), abs(d1), abs(d3), abs(d4))
+        err_r = max(abs(d2), abs(d5))
+        ref_t = max(abs(a0), abs(a1), abs(a3), abs(a4)) + 1.0
+        ref_r = max(abs(a2), abs(a5)) + 1.0
+        if not (math.isfinite(err_t) and math.isfinite(err_r)):
+            return NOT_FINITE, it, (a0, a1, a2, a3, a4, a5), ell, accept
+        if it == 1:
+            # Remaining error ≈ θ/(1-θ)·size with θ measured earlier: accept up to S_ACCEPT.
+            limit = tol if verify else accept
+            if err_t <= limit * ref_t and err_r <= limit * ref_r:
+                return OK, it, (a0, a1, a2, a3, a4, a5), ell, accept
+            last = max(err_t / ref_t, err_r / ref_r)
+        else:
+            size = max(err_t / ref_t, err_r / ref_r)
+            rate = size / last  # contraction rate θ
+            if rate < 1.0:
+                factor = rate / (1.0 - rate)
+                accept = min(ACCEPT_CAP, tol / factor) if factor > 0.0 else ACCEPT_CAP
+                if factor * size <= tol:
+                    return OK, it, (a0, a1, a2, a3, a4, a5), ell, accept
+            else:
+                accept = 0.0
+            if size <= tol:
+                return OK, it, (a0, a1, a2, a3, a4, a5), ell, accept
+            last = size
+    return NOT_CONVERGED, it, (a0, a1, a2, a3, a4, a5), ell, accept
+
+
+@inline_kernel
+def _kahan_add(hi, lo, increment):  # type: ignore[no-untyped-def]
+    """(hi, lo) of the compensated (Kahan) sum hi + lo + increment."""
+    inc = increment + lo
+    total = hi + inc
+    return total, inc - (total - hi)
+
+
+@inline_kernel
+def _mesh_constants(c):  # type: ignore[no-untyped-def]
+    """The constants vector as tuples the inlined helpers take (arrays passed to them would be
+    reference-counted on every call): each wheel (m, ε, I + m ε², k, c, ct, R), the mesh
+    (d, R1+R2, cos α0, sin α0, c_m, √(A1²-R1²)+√(A2²-R2²), 1/p_b, k_l, k_u, N1/2π), the fault
+    (on, tooth, teeth, reduction, error, backlash on, backlash width) and the solver (tolerance,
+    iteration limit)."""
+    m1, e1, m2, e2 = c[C_M1], c[C_E1], c[C_M2], c[C_E2]
+    return (
+        (m1, e1, c[C_I1] + m1 * e1 * e1, c[C_K1], c[C_C1], c[C_CT1], c[C_R1]),
+        (m2, e2, c[C_I2] + m2 * e2 * e2, c[C_K2], c[C_C2], c[C_CT2], c[C_R2]),
+        (c[C_D], c[C_RB], c[C_COSA0], c[C_SINA0], c[C_CM], c[C_PATH], c[C_INV_PB], c[C_KL], c[C_KU], c[C_PHASE]),
+        (c[C_FAULT] != 0.0, c[C_F_TOOTH], c[C_F_TEETH], c[C_F_REDUCTION], c[C_F_ERROR],
+         c[C_BACKLASH] != 0.0, c[C_BL_WIDTH]),
+        (c[C_TOL], int(c[C_MAXIT])),
+    )
+
+
 @kernel
 def newmark_steps(st, c, model, torque, dt, n_steps):  # type: ignore[no-untyped-def]
     """Advance the state ``st`` by ``n_steps`` Newmark steps of ``dt`` s under torque ``torque`` N m.
 
-    A step in which the mesh phase crosses a change of contact (Fig. 4) is split at the
-    predicted crossing, so each part sees one stiffness. The steps run in one loop of one
-    compiled function: no per-step call, hence no per-step reference counting of the arrays.
-    With ``dt = 0`` one pass solves the equations of motion for the acceleration of the current
-    state (the consistent initial acceleration) and sets the mesh stiffness.
+    Each step is one part, or several where it crosses a change of contact (Fig. 4): choose
+    the part (:func:`_choose_part`), predict (a' = a), freeze the tangent (:func:`_tangent`),
+    iterate (:func:`_newton`), accept. The steps run in one loop of one
+    compiled function (the helpers are inlined): no per-step call, hence no per-step reference
+    counting of the arrays. With ``dt = 0`` one pass solves the equations of motion for the
+    acceleration of the current state (the consistent initial acceleration) and sets the mesh
+    stiffness.
     """
-    beta = c[C_BETA]
-    gamma = c[C_GAMMA]
-    m1, i1, e1, k1, c1, ct1, r1 = c[C_M1], c[C_I1], c[C_E1], c[C_K1], c[C_C1], c[C_CT1], c[C_R1]
-    m2, i2, e2, k2, c2, ct2, r2 = c[C_M2], c[C_I2], c[C_E2], c[C_K2], c[C_C2], c[C_CT2], c[C_R2]
-    d, rb, cm = c[C_D], c[C_RB], c[C_CM]
-    cos_a0, sin_a0 = c[C_COSA0], c[C_SINA0]
-    kl, ku, cycles_per_rad = c[C_KL], c[C_KU], c[C_PHASE]
-    j1 = i1 + m1 * e1 * e1
-    j2 = i2 + m2 * e2 * e2
-    tol = c[C_TOL]
-    max_it = int(c[C_MAXIT])
+    beta, gamma = c[C_BETA], c[C_GAMMA]
+    wheel1, wheel2, mesh, fault, solver = _mesh_constants(c)
+    r1, r2 = wheel1[6], wheel2[6]
+    d, rb, cos_a0, sin_a0, _cm, path, inv_pb, kl, ku, _cycles = mesh
+    split = kl != ku or fault[0]
     # Tangent factors of a whole step without eccentricity (the usual case), computed once.
-    no_ecc = e1 == 0.0 and e2 == 0.0
-    ia1_dt, is1_dt = _block_inverse(m1 + gamma * dt * c1 + beta * dt * dt * k1, 0.0, 0.0, j1 + gamma * dt * ct1)
-    ia2_dt, is2_dt = _block_inverse(m2 + gamma * dt * c2 + beta * dt * dt * k2, 0.0, 0.0, j2 + gamma * dt * ct2)
-    faulty = c[C_FAULT] != 0.0
-    backlash = c[C_BACKLASH] != 0.0
-    f_tooth, f_teeth, f_red, f_err, bl = c[C_F_TOOTH], c[C_F_TEETH], c[C_F_REDUCTION], c[C_F_ERROR], c[C_BL_WIDTH]
-    split = kl != ku or faulty
-    ke = cycle0 = 0.0
+    no_ecc = wheel1[1] == 0.0 and wheel2[1] == 0.0
+    whole = (
+        _block_inverse(wheel1[0] + gamma * dt * wheel1[4] + beta * dt * dt * wheel1[3], 0.0, 0.0,
+                       wheel1[2] + gamma * dt * wheel1[5])
+        + _block_inverse(wheel2[0] + gamma * dt * wheel2[4] + beta * dt * dt * wheel2[3], 0.0, 0.0,
+                         wheel2[2] + gamma * dt * wheel2[5])
+    )
     for _ in range(n_steps):
         left = dt  # time still to cover in this step, s
         first = True
         restart = False
         while first or left > 0.0:
             first = False
-            x1, y1, t1, x2, y2, t2 = st[0], st[1], st[2], st[3], st[4], st[5]
+            q = (st[0], st[1], st[2], st[3], st[4], st[5])
+            v = (st[6], st[7], st[8], st[9], st[10], st[11])
+            a = (st[12], st[13], st[14], st[15], st[16], st[17])
             u0 = st[S_U]
-            v0, v1, v2, v3, v4, v5 = st[6], st[7], st[8], st[9], st[10], st[11]
-            a0, a1_, a2_, a3, a4, a5 = st[12], st[13], st[14], st[15], st[16], st[17]
-            if faulty:
-                cycle0, phase0 = mesh_cycle(t1, st[S_TH1_LO], cycles_per_rad)
-            else:
-                phase0 = mesh_phase(t1, st[S_TH1_LO], cycles_per_rad)
-            hs = left
-            # Predicted rotation (a' = a) and the contact change it may cross. Far from a
-            # change (by more than the phase a step sweeps plus CONTACT_RATIO_DRIFT) the last
-            # step's contact ratio decides; near one, the predicted configuration's does.
-            dth1 = hs * v2 + 0.5 * hs * hs * a2_
-            dphase = dth1 * cycles_per_rad
-            m_p = st[S_MP]
-            margin = 2.0 * abs(dphase) + CONTACT_RATIO_DRIFT
-            width = m_p - 1.0
-            if m_p <= 0.0 or abs(phase0 - width) < margin or min(phase0, 1.0 - phase0) < margin:
-                ell_p = mesh_geometry(
-                    model, x1 + hs * v0, y1 + hs * v1, x2 + hs * v3, y2 + hs * v4, u0, d, rb, cos_a0, sin_a0
-                )[5]
-                if not math.isfinite(ell_p):
-                    return BAD_GEOMETRY
-                m_p = contact_ratio(ell_p, c[C_PATH], c[C_INV_PB])
-            frac = crossing_fraction(phase0, dphase, m_p) if split else 1.0
-            # The stiffness of this part: at its mid-phase, or (a part ending at a crossing)
-            # at its start; a faulty tooth changes it only at the changes of contact.
-            at = 0.5 * dphase
-            if restart:
-                # At a change of contact the acceleration jumps (q and q̇ do not): re-solve it
-                # with the new stiffness by a pass of zero length before going on.
-                hs = 0.0
-                km = mesh_stiffness(phase_at(phase0, 0.5 * dphase), m_p, kl, ku)
-                restart = False
-            elif SPLIT_MARGIN < frac < 1.0 - SPLIT_MARGIN:
-                hs = left * frac  # end this part at the crossing ...
-                km = mesh_stiffness(phase0, m_p, kl, ku)  # ... with the stiffness before it
-                restart = True
-                at = 0.0
-            else:
-                km = mesh_stiffness(phase_at(phase0, 0.5 * dphase), m_p, kl, ku)
-            if faulty:
-                km, ke = faulty_mesh_stiffness(phase0 + at, cycle0, m_p, kl, ku, f_tooth, f_teeth, f_red, f_err)
-            left -= hs
-
-            # Newmark: q' = q + h + βΔt² a',  v' = w + γΔt a'  with
-            # h = Δt v + (1/2-β)Δt² a and w = v + (1-γ)Δt a from the start of the step.
-            bdt2 = beta * hs * hs
-            gdt = gamma * hs
-            hdt2 = hs * hs * (0.5 - beta)
-            ldt = hs * (1.0 - gamma)
-            h0, h1, h2 = hs * v0 + hdt2 * a0, hs * v1 + hdt2 * a1_, hs * v2 + hdt2 * a2_
-            h3, h4, h5 = hs * v3 + hdt2 * a3, hs * v4 + hdt2 * a4, hs * v5 + hdt2 * a5
-            w0, w1, w2 = v0 + ldt * a0, v1 + ldt * a1_, v2 + ldt * a2_
-            w3, w4, w5 = v3 + ldt * a3, v4 + ldt * a4, v5 + ldt * a5
-            b0, b1, b2, b3, b4, b5 = a0, a1_, a2_, a3, a4, a5  # predictor a' = a
-            qx1, qy1 = x1 + h0 + bdt2 * b0, y1 + h1 + bdt2 * b1
-            qx2, qy2 = x2 + h3 + bdt2 * b3, y2 + h4 + bdt2 * b4
-            dth1, dth2 = h2 + bdt2 * b2, h5 + bdt2 * b5
+            status, h, km, ke, restart = _choose_part(
+                model, mesh, fault, left, restart, split, q, st[S_TH1_LO], u0, v, a, st[S_MP]
+            )
+            if status != OK:
+                return status
+            left -= h
+            # Newmark: q' = q + disp + βΔt² a', q̇' = vel + γΔt a' with disp = Δt v + (1/2-β)Δt² a
+            # and vel = v + (1-γ)Δt a from the start of the part.
+            bdt2 = beta * h * h
+            gdt = gamma * h
+            half = h * h * (0.5 - beta)
+            rest = h * (1.0 - gamma)
+            disp = (
+                h * v[0] + half * a[0], h * v[1] + half * a[1], h * v[2] + half * a[2],
+                h * v[3] + half * a[3], h * v[4] + half * a[4], h * v[5] + half * a[5],
+            )
+            vel = (
+                v[0] + rest * a[0], v[1] + rest * a[1], v[2] + rest * a[2],
+                v[3] + rest * a[3], v[4] + rest * a[4], v[5] + rest * a[5],
+            )
+            qx1, qy1, qx2, qy2, dth1, dth2 = _newmark_positions(q, disp, a, bdt2)  # predictor a' = a
             delta, gx, gy, _cos_a, _sin_a, ell = mesh_geometry(
                 model, qx1, qy1, qx2, qy2, u0 + r1 * dth1 + r2 * dth2, d, rb, cos_a0, sin_a0
             )
             if not math.isfinite(ell):
                 return BAD_GEOMETRY
-            # Tangent, frozen at the predictor: mass matrix of eq. 27 + γΔt C + βΔt² K per
-            # wheel, plus the mesh's rank-one s g gᵀ (Sherman-Morrison).
-            s1 = co1 = s2 = co2 = 0.0
-            if e1 != 0.0:
-                s1, co1 = math.sin(t1 + dth1), math.cos(t1 + dth1)
-            if e2 != 0.0:
-                s2, co2 = math.sin(t2 + dth2), math.cos(t2 + dth2)
-            bb1, cc1 = -m1 * e1 * s1, m1 * e1 * co1
-            bb2, cc2 = -m2 * e2 * s2, m2 * e2 * co2
-            if no_ecc and hs == dt:
-                ia1, is1, ia2, is2 = ia1_dt, is1_dt, ia2_dt, is2_dt
-            else:
-                ia1, is1 = _block_inverse(m1 + gdt * c1 + bdt2 * k1, bb1, cc1, j1 + gdt * ct1)
-                ia2, is2 = _block_inverse(m2 + gdt * c2 + bdt2 * k2, bb2, cc2, j2 + gdt * ct2)
-            smesh = gdt * cm + bdt2 * km
-            g0, g1, g2, g3, g4, g5 = -gx, -gy, r1, gx, gy, r2
-            z0, z1, z2 = _solve_block(ia1, is1, bb1, cc1, g0, g1, g2)
-            z3, z4, z5 = _solve_block(ia2, is2, bb2, cc2, g3, g4, g5)
-            gz = g0 * z0 + g1 * z1 + g2 * z2 + g3 * z3 + g4 * z4 + g5 * z5
-            touching = True  # the tangent's contact: with the mesh term or (separated) without
-            if backlash and contact_force(delta, 0.0, km, ke, cm, bl)[1] == SEPARATED:
-                touching = False
-                smesh = 0.0
-            sm_denom = smesh / (1.0 + smesh * gz)
-
-            check = int(st[S_STEPS]) % RATE_CHECK_INTERVAL != 0  # False: verify with a 2nd residual
-            last = 1.0
-            it = 0
-            converged = False
-            while it < max_it:
-                it += 1
-                if it > 1:
-                    qx1, qy1 = x1 + h0 + bdt2 * b0, y1 + h1 + bdt2 * b1
-                    qx2, qy2 = x2 + h3 + bdt2 * b3, y2 + h4 + bdt2 * b4
-                    dth1, dth2 = h2 + bdt2 * b2, h5 + bdt2 * b5
-                    delta, gx, gy, _cos_a, _sin_a, ell = mesh_geometry(
-                        model, qx1, qy1, qx2, qy2, u0 + r1 * dth1 + r2 * dth2, d, rb, cos_a0, sin_a0
-                    )
-                    if not math.isfinite(ell):
-                        return BAD_GEOMETRY
-                vx1, vy1, vt1 = w0 + gdt * b0, w1 + gdt * b1, w2 + gdt * b2
-                vx2, vy2, vt2 = w3 + gdt * b3, w4 + gdt * b4, w5 + gdt * b5
-                ddelta = gx * (vx2 - vx1) + gy * (vy2 - vy1) + r1 * vt1 + r2 * vt2
-                if backlash:
-                    force, state = contact_force(delta, ddelta, km, ke, cm, bl)
-                    if (state != SEPARATED) != touching:  # the contact changed: so does the tangent
-                        touching = not touching
-                        smesh = gdt * cm + bdt2 * km if touching else 0.0
-                        sm_denom = smesh / (1.0 + smesh * gz)
-                elif faulty:
-                    force = km * delta - ke + cm * ddelta  # Σ k_i (δ - e_i) + c_m δ̇, N
-                else:
-                    force = km * delta + cm * ddelta  # mesh force k_m δ + c_m δ̇, N
-                # Residuals of eqs. 13-18 (typos corrected, see the module docstring); δ,x1 = -gx.
-                res0 = m1 * (b0 - e1 * (b2 * s1 + vt1 * vt1 * co1)) + c1 * vx1 + k1 * qx1 - force * gx
-                res1 = m1 * (b1 + e1 * (b2 * co1 - vt1 * vt1 * s1)) + c1 * vy1 + k1 * qy1 - force * gy
-                res2 = j1 * b2 - m1 * e1 * (b0 * s1 - b1 * co1) + ct1 * vt1 + force * r1 - torque
-                res3 = m2 * (b3 - e2 * (b5 * s2 + vt2 * vt2 * co2)) + c2 * vx2 + k2 * qx2 + force * gx
-                res4 = m2 * (b4 + e2 * (b5 * co2 - vt2 * vt2 * s2)) + c2 * vy2 + k2 * qy2 + force * gy
-                res5 = j2 * b5 - m2 * e2 * (b3 * s2 - b4 * co2) + ct2 * vt2 + force * r2
-                # Newton correction Δa = -J⁻¹ res with J = D + s g gᵀ.
-                y0, y1_, y2_ = _solve_block(ia1, is1, bb1, cc1, res0, res1, res2)
-                y3, y4, y5 = _solve_block(ia2, is2, bb2, cc2, res3, res4, res5)
-                corr = sm_denom * (g0 * y0 + g1 * y1_ + g2 * y2_ + g3 * y3 + g4 * y4 + g5 * y5)
-                d0, d1, d2 = corr * z0 - y0, corr * z1 - y1_, corr * z2 - y2_
-                d3, d4, d5 = corr * z3 - y3, corr * z4 - y4, corr * z5 - y5
-                b0, b1, b2, b3, b4, b5 = b0 + d0, b1 + d1, b2 + d2, b3 + d3, b4 + d4, b5 + d5
-                # Size of the correction relative to the accelerations, translations and
-                # rotations apart (floor 1 m/s² or 1 rad/s²).
-                err_t = max(abs(d0), abs(d1), abs(d3), abs(d4))
-                err_r = max(abs(d2), abs(d5))
-                ref_t = max(abs(b0), abs(b1), abs(b3), abs(b4)) + 1.0
-                ref_r = max(abs(b2), abs(b5)) + 1.0
-                if not (math.isfinite(err_t) and math.isfinite(err_r)):
-                    return NOT_FINITE
-                if it == 1:
-                    # Remaining error ≈ θ/(1-θ)·size, θ measured earlier: accept up to S_ACCEPT.
-                    limit = st[S_ACCEPT] if check else tol
-                    if err_t <= limit * ref_t and err_r <= limit * ref_r:
-                        converged = True
-                        break
-                    last = max(err_t / ref_t, err_r / ref_r)
-                else:
-                    size = max(err_t / ref_t, err_r / ref_r)
-                    rate = size / last
-                    if rate < 1.0:
-                        factor = rate / (1.0 - rate)
-                        st[S_ACCEPT] = min(ACCEPT_CAP, tol / factor) if factor > 0.0 else ACCEPT_CAP
-                        if factor * size <= tol:
-                            converged = True
-                            break
-                    else:
-                        st[S_ACCEPT] = 0.0
-                    if size <= tol:
-                        converged = True
-                        break
-                    last = size
-            if not converged:
-                return NOT_CONVERGED
-
+            tangent = _tangent(wheel1, wheel2, q[2] + dth1, q[5] + dth2, gdt, bdt2, gx, gy, no_ecc and h == dt, whole)
+            verify = int(st[S_STEPS]) % RATE_CHECK_INTERVAL == 0  # measure the contraction rate again
+            status, iterations, a, ell, st[S_ACCEPT] = _newton(
+                model, wheel1, wheel2, mesh, fault, solver, torque, q, u0, disp, vel, a, gdt, bdt2, km, ke,
+                (delta, gx, gy, ell), tangent, verify, st[S_ACCEPT],
+            )
+            if status != OK:
+                return status
             # Accept: translations directly, θ1 and θ2 as Kahan sums, u from the increments
             # (never from R1 θ1 + R2 θ2, which loses δ to cancellation once θ is large).
-            dth1, dth2 = h2 + bdt2 * b2, h5 + bdt2 * b5
-            st[0] = x1 + h0 + bdt2 * b0
-            st[1] = y1 + h1 + bdt2 * b1
-            st[3] = x2 + h3 + bdt2 * b3
-            st[4] = y2 + h4 + bdt2 * b4
-            yk = dth1 + st[S_TH1_LO]
-            tk = t1 + yk
-            st[S_TH1_LO] = yk - (tk - t1)
-            st[2] = tk
-            yk = dth2 + st[S_TH2_LO]
-            tk = t2 + yk
-            st[S_TH2_LO] = yk - (tk - t2)
-            st[5] = tk
+            st[0], st[1], st[3], st[4], dth1, dth2 = _newmark_positions(q, disp, a, bdt2)
+            st[2], st[S_TH1_LO] = _kahan_add(q[2], st[S_TH1_LO], dth1)
+            st[5], st[S_TH2_LO] = _kahan_add(q[5], st[S_TH2_LO], dth2)
             st[S_U] = u0 + r1 * dth1 + r2 * dth2
-            st[6], st[7], st[8] = w0 + gdt * b0, w1 + gdt * b1, w2 + gdt * b2
-            st[9], st[10], st[11] = w3 + gdt * b3, w4 + gdt * b4, w5 + gdt * b5
-            st[12], st[13], st[14], st[15], st[16], st[17] = b0, b1, b2, b3, b4, b5
+            st[6], st[7], st[8], st[9], st[10], st[11] = _newmark_velocities(vel, a, gdt)
+            st[12], st[13], st[14], st[15], st[16], st[17] = a
             st[S_KM] = km
-            if faulty:
-                st[S_KE] = ke
-            st[S_MP] = contact_ratio(ell, c[C_PATH], c[C_INV_PB])
-            st[S_ITERS] += it
+            st[S_KE] = ke
+            st[S_MP] = contact_ratio(ell, path, inv_pb)
+            st[S_ITERS] += iterations
             st[S_STEPS] += 1
             if restart and left <= 0.0:
                 restart = False  # the crossing fell on the step's end: the next step re-solves

@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from gear_rig_sim.model.params import Sensor
-from gear_rig_sim.model.signals import INDEX
+from gear_rig_sim.model.channels import INDEX
 
 ACCEL_ROWS: tuple[int, ...] = tuple(INDEX[name] for name in ("accel_x", "accel_y", "accel_t", "accel_r"))
 #: Group delay of the anti-alias filter, output samples.

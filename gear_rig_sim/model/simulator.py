@@ -21,7 +21,7 @@ from gear_rig_sim.model.constants import pack_constants
 from gear_rig_sim.model.geometry import MODEL_CODES, TORSIONAL
 from gear_rig_sim.model.params import MODELS, Parameters
 from gear_rig_sim.model.sensors import SensorChain
-from gear_rig_sim.model.signals import N_CHANNELS, SampleBlock
+from gear_rig_sim.model.channels import N_CHANNELS, SampleBlock
 from gear_rig_sim.model.steady_state import steady_state
 from gear_rig_sim.model.torque_profile import TorqueProfile
 

@@ -4,7 +4,7 @@ A recording (:mod:`gear_rig_sim.recording.recorder`) carries every output sample
 ``~/signals`` topic (std_msgs/msg/Float64MultiArray: dim[0] the channels, its label the channel
 names; dim[1] the samples; data row-major channels × samples), plus a metadata record with the
 resolved parameters and labels. :func:`load` gives them back keyed by the CSV column names
-(:data:`gear_rig_sim.model.signals.CHANNELS`), in SI units and radians::
+(:data:`gear_rig_sim.model.channels.CHANNELS`), in SI units and radians::
 
     ds = load("run.mcap")
     ds["t"], ds["pressure_angle"]          # whole arrays (read on first use)

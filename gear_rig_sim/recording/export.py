@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from gear_rig_sim.model.signals import CHANNELS, SampleBlock
+from gear_rig_sim.model.channels import CHANNELS, SampleBlock
 
 TABULAR_SUFFIXES = (".csv", ".npz")
 

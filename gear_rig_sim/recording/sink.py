@@ -18,7 +18,7 @@ import numpy as np
 from gear_rig_sim import __version__
 from gear_rig_sim.errors import RecorderError
 from gear_rig_sim.model.params import Parameters
-from gear_rig_sim.model.signals import CHANNELS, INDEX
+from gear_rig_sim.model.channels import CHANNELS, INDEX
 from gear_rig_sim.recording.mcapfile import ZSTD_LEVEL
 from gear_rig_sim.recording.recorder import Channel, Recorder
 from gear_rig_sim.recording.rosbag2 import (

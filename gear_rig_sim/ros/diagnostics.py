@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from gear_rig_sim.model.signals import INDEX
+from gear_rig_sim.model.channels import INDEX
 from gear_rig_sim.ros import messages as msgs
 
 #: Wall-clock period of ``/diagnostics``, s.

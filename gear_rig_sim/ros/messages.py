@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 from rosbags.typesys import Stores, get_typestore
 
-from gear_rig_sim.model.signals import CHANNELS, INDEX, N_CHANNELS
+from gear_rig_sim.model.channels import CHANNELS, INDEX, N_CHANNELS
 
 #: The ROS 2 Jazzy type store (message classes, definitions, RIHS01 hashes, CDR serializer).
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)

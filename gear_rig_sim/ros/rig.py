@@ -53,7 +53,7 @@ import numpy as np
 
 from gear_rig_sim.errors import ConfigError, GearRigError
 from gear_rig_sim.model.params import Parameters
-from gear_rig_sim.model.signals import SampleBlock
+from gear_rig_sim.model.channels import SampleBlock
 from gear_rig_sim.model.simulator import Simulator, samples_in
 from gear_rig_sim.ros import messages as msgs
 from gear_rig_sim.ros.commands import LIVE_PARAMETERS, CommandInbox
