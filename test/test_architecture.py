@@ -146,3 +146,48 @@ def test_the_kernel_runs_as_plain_python_and_agrees(tmp_path: Path) -> None:
     subprocess.run([sys.executable, "-c", code], env=env, check=True, timeout=300, cwd=PACKAGE.parent)
     compiled = Simulator(default_params()).advance(40).data
     np.testing.assert_allclose(np.load(out), compiled, rtol=1e-9, atol=1e-12)
+
+
+def _third_party_imports(paths: list[Path]) -> set[str]:
+    """Top-level names of the modules outside the standard library and the package that ``paths`` import."""
+    names = set()
+    for path in paths:
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                names.add(node.module.split(".")[0])
+            elif isinstance(node, ast.Import):
+                names.update(alias.name.split(".")[0] for alias in node.names)
+    return {n for n in names if n not in sys.stdlib_module_names and n not in ("gear_rig_sim", "__future__")}
+
+
+def _declared(section: str) -> set[str]:
+    """Distribution names in ``install_requires`` (``section="install"``) or in the extras of setup.py."""
+    tree = ast.parse((PACKAGE.parent / "setup.py").read_text(encoding="utf-8"))
+    call = next(n for n in ast.walk(tree) if isinstance(n, ast.Call) and getattr(n.func, "id", "") == "setup")
+    keywords = {k.arg: k.value for k in call.keywords}
+    node = keywords["install_requires"] if section == "install" else keywords["extras_require"]
+    requirements = [c.value for c in ast.walk(node) if isinstance(c, ast.Constant) and isinstance(c.value, str)]
+    names = set()
+    for requirement in requirements:
+        name, _, extra = requirement.partition("[")
+        names.add(name.split(">")[0].split("=")[0].split("<")[0].strip().lower())
+        names.update(e.strip().lower() for e in extra.split("]")[0].split(",") if e.strip())  # dask[distributed]
+    # the ROS 2 Jazzy wheels: ros-jazzy-X installs the distribution ros-X
+    return names | {"ros-" + n.removeprefix("ros-jazzy-") for n in names if n.startswith("ros-jazzy-")}
+
+
+def test_every_import_is_declared_and_test_only_packages_stay_in_tests() -> None:
+    from importlib.metadata import packages_distributions
+
+    dists = packages_distributions()
+    required, extras = _declared("install"), _declared("extras")
+
+    def distributions(module: str) -> set[str]:
+        return {d.lower() for d in dists.get(module, [])} or {module}
+
+    package = _third_party_imports(list(PACKAGE.rglob("*.py")))
+    undeclared = {m for m in package if not distributions(m) & (required | extras)}
+    assert not undeclared, f"imported by gear_rig_sim but not in setup.py: {sorted(undeclared)}"
+    # mcap-ros2-support only in the tests (an independent decoder), so not a run-time requirement
+    assert "mcap_ros2" not in package and "mcap-ros2-support" not in required
+    assert "zstandard" in required  # the chunk compressor of recording/mcapfile.py
