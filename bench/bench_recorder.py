@@ -27,8 +27,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from gear_rig_sim.model.channels import samples_in
 from gear_rig_sim.model.params import default_params
-from gear_rig_sim.model.simulator import Simulator, samples_in
+from gear_rig_sim.model.simulator import Simulator
 from gear_rig_sim.recording.batch import BLOCK_SAMPLES, record_simulation
 from gear_rig_sim.recording.mcapfile import ZSTD_LEVEL
 from gear_rig_sim.recording.sink import RecorderSink

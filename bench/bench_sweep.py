@@ -47,7 +47,8 @@ import json, sys, tempfile, time
 t0 = time.perf_counter()
 from gear_rig_sim.model.params import default_params
 from gear_rig_sim.recording.batch import record_simulation
-from gear_rig_sim.model.simulator import Simulator, samples_in
+from gear_rig_sim.model.channels import samples_in
+from gear_rig_sim.model.simulator import Simulator
 from gear_rig_sim.sweeps.runs import warm_up
 t1 = time.perf_counter()
 warm = warm_up()

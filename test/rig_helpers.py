@@ -89,6 +89,7 @@ class Received:
     clock: list[tuple[float, float]] = field(default_factory=list)
     joint_states: list[tuple[float, Any]] = field(default_factory=list)
     diagnostics: list[tuple[float, dict[str, str]]] = field(default_factory=list)
+    statuses: list[tuple[float, int, str]] = field(default_factory=list)  #: the rig's (level, message)
 
 
 #: topic key -> Received attribute, for the topics a client records.
@@ -110,13 +111,29 @@ class _Recording:
             value = m.time_to_seconds(msg.clock)
         elif key == "diagnostics":
             value = m.diagnostic_values(msg)
+            status = [(now, int(s.level), str(s.message)) for s in msg.status if s.hardware_id == m.HARDWARE_ID]
         else:
             value = msg
         with self.lock:
             getattr(self.received, key).append((now, value))
+            if key == "diagnostics":
+                self.received.statuses.extend(status)
 
     def graph(self) -> dict[str, Any]:
         raise NotImplementedError
+
+    def command_subscribers(self) -> int:
+        """How many subscriptions the client's ``~/torque_cmd`` publisher has matched."""
+        raise NotImplementedError
+
+    def wait_for_command_subscriber(self, timeout: float = 20.0, settle: float = 0.5) -> None:
+        """Wait until the rig's ``~/torque_cmd`` subscription has matched the client's publisher,
+        then ``settle`` s more (the reader side matches the writer a moment later)."""
+        end = time.monotonic() + timeout
+        while self.command_subscribers() < 1:
+            assert time.monotonic() < end, "the rig's ~/torque_cmd subscription never matched"
+            time.sleep(0.05)
+        time.sleep(settle)
 
     def graph_of(self, node: str, topic: str, timeout: float = 20.0) -> dict[str, Any]:
         """The graph, once ``node`` is in it publishing ``topic`` (or after ``timeout`` s)."""
@@ -143,13 +160,13 @@ class DdsClient(_Recording):
 
     kind = "dds"
 
-    def __init__(self, domain: int, rig: str = m.NODE_NAME) -> None:
+    def __init__(self, domain: int, rig: str = m.NODE_NAME, topics: Sequence[str] = RECORDED) -> None:
         from gear_rig_sim.ros.transport.dds import DdsTransport
 
         super().__init__()
         self.transport = DdsTransport("gear_rig_test_client", ros_domain_id=domain)
         t = self.transport
-        for key in RECORDED:
+        for key in topics:
             t.create_subscription(remote(key, rig), self._handler(key))
         self._torque = t.create_publisher(remote("torque_cmd", rig))
         self._thread = threading.Thread(target=t.spin, name="client-spin", daemon=True)
@@ -163,6 +180,10 @@ class DdsClient(_Recording):
         sent = time.time()
         self._torque.publish(m.float64_msg(value))
         return sent
+
+    def command_subscribers(self) -> int:
+        """Matched subscriptions of the ``~/torque_cmd`` writer."""
+        return len(self._torque._writer.get_matched_subscriptions())
 
     def graph(self) -> dict[str, Any]:
         """Nodes (``/ns/name``) and their published topics ``{name: type}``, from DDS discovery
@@ -210,7 +231,7 @@ class RclpyClient(_Recording):
 
     kind = "rclpy"
 
-    def __init__(self, domain: int, rig: str = m.NODE_NAME) -> None:
+    def __init__(self, domain: int, rig: str = m.NODE_NAME, topics: Sequence[str] = RECORDED) -> None:
         import rclpy
         from rclpy.context import Context
         from rclpy.executors import SingleThreadedExecutor
@@ -224,7 +245,7 @@ class RclpyClient(_Recording):
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
         self.node = Node("gear_rig_test_client", context=self.context)
-        for key in RECORDED:
+        for key in topics:
             spec = remote(key, rig)
 
             def receive(data: bytes, key: str = key, msgtype: str = spec.msgtype) -> None:
@@ -253,6 +274,10 @@ class RclpyClient(_Recording):
         sent = time.time()
         self._torque.publish(self._float64(data=float(value)))
         return sent
+
+    def command_subscribers(self) -> int:
+        """Matched subscriptions of the ``~/torque_cmd`` publisher."""
+        return int(self._torque.get_subscription_count())
 
     def graph(self) -> dict[str, Any]:
         """Nodes (``/ns/name``) and their published topics ``{name: type}``, from rclpy's graph."""
@@ -288,9 +313,9 @@ class RclpyClient(_Recording):
         self.context.try_shutdown()
 
 
-def make_client(kind: str, domain: int) -> DdsClient | RclpyClient:
-    """A client node of ``kind`` (``rclpy`` or ``dds``)."""
-    return RclpyClient(domain) if kind == "rclpy" else DdsClient(domain)
+def make_client(kind: str, domain: int, topics: Sequence[str] = RECORDED) -> DdsClient | RclpyClient:
+    """A client node of ``kind`` (``rclpy`` or ``dds``) recording ``topics`` (keys of :data:`RECORDED`)."""
+    return RclpyClient(domain, topics=topics) if kind == "rclpy" else DdsClient(domain, topics=topics)
 
 
 #: Whether the real-rclpy tests can run here (the ROS 2 Jazzy wheels installed).

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gear_rig_sim.model.params import default_params
 from gear_rig_sim.model.channels import CHANNELS
+from gear_rig_sim.model.params import default_params
 from gear_rig_sim.model.simulator import Simulator
 
 

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 from gear_rig_sim.errors import ConfigError
+from gear_rig_sim.model.channels import CHANNELS
 from gear_rig_sim.model.faults import unbalance_response
 from gear_rig_sim.model.mesh import mesh_cycle, mesh_phase
 from gear_rig_sim.model.params import load_params
-from gear_rig_sim.model.channels import CHANNELS
 from gear_rig_sim.model.simulator import SampleBlock, Simulator
 from gear_rig_sim.paper.reference import ReferenceModel, reference_trajectory
 

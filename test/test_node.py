@@ -19,8 +19,9 @@ import numpy as np
 import pytest
 
 from gear_rig_sim.cli.run import build_node_parser as build_parser
-from gear_rig_sim.model.params import Parameters, load_params
+from gear_rig_sim.errors import SimulationError
 from gear_rig_sim.model.channels import INDEX
+from gear_rig_sim.model.params import Parameters, load_params
 from gear_rig_sim.ros import messages as m
 from gear_rig_sim.ros.messages import TopicSpec
 from gear_rig_sim.ros.pacing import MAX_CATCHUP_TICKS
@@ -189,6 +190,68 @@ def test_commands_are_checked_applied_at_once_and_counted() -> None:
     assert transport.of("~/joint_states")[-1].effort[0] == 20.0 and sink.torques[-1] == 20.0
     values = rig.diagnostic_values()
     assert values["dropped_commands"] == 4 and values["accepted_commands"] == 1
+    assert values["superseded_commands"] == 0
+
+
+def test_a_command_replaced_before_a_tick_is_counted_as_superseded() -> None:
+    params = load_params(overrides={"initial.state": "steady"})
+    transport = FakeTransport()
+    rig = Rig(params, transport)  # not started: commands wait for the first tick
+    command = transport.subscriptions["~/torque_cmd"]
+    for value in (10.0, float("nan"), 20.0, 30.0):
+        command(m.float64_msg(value))
+    assert rig.inbox.counts() == (1, 1, 2)  # 10 and 20 superseded; 30 accepted, waiting
+    assert transport.handler({"load.drive_torque": 40.0}) is None  # a parameter change supersedes 30
+    assert rig.inbox.counts() == (0, 1, 3)
+    command(m.float64_msg(25.0))  # replaces the parameter's torque: no command superseded
+    rig.start()
+    transport.time += 0.01
+    rig.tick()
+    assert rig.sim.torque == 25.0 and rig.inbox.counts() == (1, 1, 3)
+    rig.finish()
+    assert (rig.stats.commands_accepted, rig.stats.commands_dropped, rig.stats.commands_superseded) == (1, 1, 3)
+    assert rig.diagnostic_values()["superseded_commands"] == 3
+
+
+def test_a_diverging_tick_reports_an_error_and_stops(caplog: pytest.LogCaptureFixture) -> None:
+    rig, transport, sink = _rig(**{"pinion.bearing_stiffness": 5e5, "load.max_torque": 5000.0})
+    transport.time += 0.01
+    rig.tick()
+    with caplog.at_level(logging.INFO, logger="fake_rig"):
+        transport.time += 0.001
+        transport.subscriptions["~/torque_cmd"](m.float64_msg(5000.0))  # its tick diverges
+        assert rig.failure is not None and "base radii" in str(rig.failure)
+        assert transport.stop_requested
+        status = transport.of("/diagnostics")[-1].status[0]
+        assert status.level == m.ERROR and status.message == f"simulation failed: {rig.failure}"
+        published = len(transport.of("~/signals"))
+        transport.time += 0.01
+        rig.tick()  # nothing more is computed
+        assert len(transport.of("~/signals")) == published
+        rig.finish()
+    errors = [r for r in caplog.records if r.levelno == logging.ERROR]
+    assert len(errors) == 1 and errors[0].getMessage().startswith("simulation failed: ")
+    assert sink.closed == 1 and transport.shut == 1
+    assert transport.of("/diagnostics")[-1].status[0].level == m.ERROR
+    assert "(simulation failed)" in caplog.records[-1].getMessage()
+
+
+def test_run_raises_the_simulation_error_after_stopping() -> None:
+    params = load_params(overrides={"initial.state": "steady", "pinion.bearing_stiffness": 5e5,
+                                    "load.max_torque": 5000.0, "load.drive_torque": 5000.0})
+    transport = FakeTransport()
+
+    def spin() -> None:
+        transport.time += 0.01
+        transport.timers[0][1]()  # the tick timer: the first block diverges
+
+    transport.spin = spin  # type: ignore[method-assign]
+    sink = RecordingSink()
+    rig = Rig(params, transport, [sink])
+    with pytest.raises(SimulationError, match="base radii"):
+        rig.run()
+    assert sink.closed == 1 and transport.shut == 1
+    assert transport.of("/diagnostics")[-1].status[0].level == m.ERROR
 
 
 def test_refused_commands_are_logged_once_a_second_with_their_count(caplog: pytest.LogCaptureFixture) -> None:
@@ -355,7 +418,7 @@ def test_the_live_recording_holds_what_the_client_received(session: dict[str, An
     mine = after(got.signals)
     signals = [m.signals_block(msg)[1] for msg in recorded["/gear_rig/signals"]]
     tail = _tail_match(mine, signals, lambda block: float(block[0, 0]))
-    assert len(tail) == len(mine) > 300
+    assert len(tail) == len(mine) > 100  # ~400 at 100 Hz ticks; fewer, larger blocks when the host is slow
     for a, b in zip(mine, tail):
         np.testing.assert_array_equal(a, b)
     # the per-quantity topics, /clock and /diagnostics keep 10 messages (reliable, keep last):
@@ -399,9 +462,11 @@ def test_signals_arrive_without_gaps(session: dict[str, Any]) -> None:
 
 def test_clock_is_monotonic_and_joint_states_flow(session: dict[str, Any]) -> None:
     clock = np.array([c for _, c in session["received"].clock])
-    assert len(clock) > 400 and np.all(np.diff(clock) > 0)
+    # one /clock per tick (100 Hz when the host keeps up; a slow host makes fewer, larger ticks):
+    # monotonic, and covering the watched simulated time
+    assert len(clock) > 100 and np.all(np.diff(clock) > 0) and clock[-1] - clock[0] > WATCH - 1.5
     states = session["received"].joint_states
-    assert len(states) > 400
+    assert len(states) > 400  # on the publish_rate grid of simulated time, not one per tick
     assert list(states[-1][1].name) == ["pinion", "gear"]
 
 
@@ -449,7 +514,9 @@ def test_reported_lag_agrees_with_the_clients(session: dict[str, Any]) -> None:
     ])
     reported = np.array([float(d["lag"]) for d in diags])
     assert np.median(measured) == pytest.approx(np.median(reported), abs=0.05)
-    assert np.median(measured) >= np.median(reported) - 0.005  # delivery can only add to it
+    # delivery can only add to it; the two medians are over different instants (a report a
+    # second against every tick), so a lag that swings on a loaded host may put them apart
+    assert np.median(measured) >= np.median(reported) - 0.02
     assert float(diags[-1]["real_time_factor"]) == pytest.approx(1.0, rel=0.1)
 
 

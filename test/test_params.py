@@ -55,7 +55,8 @@ def test_overrides_after_file(tmp_path: Path) -> None:
     path.write_text("model: previous\nload:\n  drive_torque: 20\n")
     p = load_params(path, ["load.drive_torque=30", "pinion.bearing_stiffness=1e7"])
     assert (p.model, p.load.drive_torque, p.pinion.bearing_stiffness) == ("previous", 30.0, 1e7)
-    assert parse_overrides(["rig.publish_clock=false"]) == {"rig.publish_clock": False}
+    assert parse_overrides(["rig.publish_clock=false"]) == {"rig.publish_clock": "false"}  # typed when validated
+    assert load_params(None, ["rig.publish_clock=false"]).rig.publish_clock is False
 
 
 BAD = [

@@ -21,8 +21,8 @@ from rosbags.highlevel import AnyReader
 
 from gear_rig_sim import __version__
 from gear_rig_sim.errors import DatasetError, RecorderError
-from gear_rig_sim.model.params import load_params
 from gear_rig_sim.model.channels import CHANNELS
+from gear_rig_sim.model.params import load_params
 from gear_rig_sim.model.simulator import Simulator
 from gear_rig_sim.recording import dataset
 from gear_rig_sim.recording.batch import record_simulation

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from gear_rig_sim.errors import GearRigError
-from gear_rig_sim.model.params import default_params
 from gear_rig_sim.model.channels import INDEX
+from gear_rig_sim.model.params import default_params
 from gear_rig_sim.model.simulator import SampleBlock, Simulator
 from gear_rig_sim.viewer import modes, scene
 from gear_rig_sim.viewer.rrd import read_rrd

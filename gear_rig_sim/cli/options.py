@@ -4,6 +4,7 @@ the dispatch that turns errors into one line and an exit status."""
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -44,14 +45,47 @@ def resolve_params(args: argparse.Namespace) -> Parameters:
     return load_params(args.config, overrides)
 
 
-def check_output(path: Path, overwrite: bool) -> None:
-    """Refuse an output path of an unknown format, in a missing folder, or existing."""
-    if path.suffix.lower() not in OUTPUT_SUFFIXES:
-        raise ConfigError("--out", f"{path}: unknown format; use one of {', '.join(OUTPUT_SUFFIXES)}")
-    if not path.parent.is_dir():
-        raise ConfigError("--out", f"{path}: the folder {path.parent} does not exist")
+def check_output(
+    path: Path, overwrite: bool, option: str = "--out", overwrite_option: str | None = "--overwrite"
+) -> None:
+    """Refuse, before any work, an output path of an unknown format, in a missing or read-only
+    folder, that is a folder, or that exists (unless ``overwrite``; ``overwrite_option`` names
+    the option that allows it, ``None`` where none does)."""
+    suffix = path.suffix.lower()
+    if suffix not in OUTPUT_SUFFIXES:
+        raise ConfigError(option, f"{path}: unknown format; use one of {', '.join(OUTPUT_SUFFIXES)}")
+    check_writable_folder(path, option)
+    if path.is_dir():
+        raise ConfigError(option, f"{path} is a folder, not a file name")
     if path.exists() and not overwrite:
-        raise ConfigError("--out", f"{path} exists (nothing was overwritten; pass --overwrite to replace it)")
+        hint = f"pass {overwrite_option} to replace it" if overwrite_option else "choose another name"
+        raise ConfigError(option, f"{path} exists (nothing was overwritten; {hint})")
+
+
+def check_writable_folder(path: Path, option: str) -> None:
+    """Refuse a file name whose folder is missing or not writable."""
+    folder = path.parent
+    if not folder.is_dir():
+        raise ConfigError(option, f"{path}: the folder {folder} does not exist")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise ConfigError(option, f"{path}: the folder {folder} is not writable")
+
+
+def check_rerun(text: str | None) -> None:
+    """Refuse a ``--rerun`` mode that cannot work before any work (a ``save:`` file that cannot
+    be written)."""
+    if not text:
+        return
+    from gear_rig_sim.viewer.modes import parse_rerun_mode
+
+    mode = parse_rerun_mode(text)
+    if mode.kind == "save" and mode.target is not None:
+        target = Path(mode.target)
+        if target.is_dir():
+            raise ConfigError("--rerun", f"{target} is a folder, not a file name")
+        existing = next((p for p in (target.parent, *target.parent.parents) if p.exists()), Path("."))
+        if not existing.is_dir() or not os.access(existing, os.W_OK | os.X_OK):
+            raise ConfigError("--rerun", f"{target}: cannot create it under {existing} (not a writable folder)")
 
 
 def split_ros_args(argv: Sequence[str]) -> tuple[list[str], list[str]]:
@@ -98,6 +132,8 @@ __all__ = [
     "add_config_options",
     "add_rerun_option",
     "check_output",
+    "check_rerun",
+    "check_writable_folder",
     "dispatch",
     "resolve_params",
     "split_ros_args",

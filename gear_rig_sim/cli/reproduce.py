@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 from pathlib import Path
 
 from gear_rig_sim.errors import ConfigError
@@ -36,6 +37,12 @@ def reproduce_command(args: argparse.Namespace) -> int:
             rp.figure_functions(figures)
         except ValueError:
             raise ConfigError("--figures", f"{args.figures!r}: give figure numbers from 5 to 15, e.g. 5,11") from None
+    out: Path = args.out
+    if out.exists() and not out.is_dir():
+        raise ConfigError("--out", f"{out} is a file; reproduce writes its figures into a folder")
+    existing = next((p for p in (out, *out.parents) if p.exists()), Path("."))
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise ConfigError("--out", f"{out}: cannot write under {existing} (not a writable folder)")
     if args.doc is not None and not args.doc.is_file():
         raise ConfigError("--doc", f"{args.doc}: no such file")
     settings = rp.Settings.quick(dt, not args.quiet) if args.quick else rp.Settings(dt=dt, show_progress=not args.quiet)

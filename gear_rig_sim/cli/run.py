@@ -3,6 +3,11 @@
 Both commands take the same options (``gear_rig_node`` defaults to ``--backend rclpy``, ``run``
 to ``auto``) and ``--ros-args``. SIGINT/SIGTERM are turned into a stop request as soon as the
 options are read, before the middleware and the kernel load (:mod:`gear_rig_sim.interrupts`).
+
+Exit status: 0 after a signal or ``--duration``; 1 when the model fails while the rig runs (a
+torque the bearings cannot carry, a diverging integration: ``/diagnostics`` has said so at
+ERROR level, the recording is finalized), with the one line ``gear-rig-sim: simulation failed:
+...`` on stderr; 2 for bad options, parameters or middleware.
 """
 
 from __future__ import annotations
@@ -19,6 +24,7 @@ from gear_rig_sim.cli.options import (
     add_config_options,
     add_rerun_option,
     check_output,
+    check_rerun,
     dispatch,
     resolve_params,
     split_ros_args,
@@ -81,14 +87,16 @@ def configure_logging() -> None:
 
 
 def run_command(args: argparse.Namespace) -> int:
-    """The live rig until SIGINT/SIGTERM or ``--duration``."""
+    """The live rig until SIGINT/SIGTERM or ``--duration``; a failed simulation raises
+    :class:`~gear_rig_sim.errors.SimulationError` (exit status 1 through the dispatch)."""
     stop = StopRequest()  # SIGINT/SIGTERM from here on stop the rig gracefully, even before it exists
     with stop_on_signals(stop.set):
         params = resolve_params(args)
         if args.duration is not None and not (args.duration > 0 and args.duration < float("inf")):
             raise ConfigError("--duration", f"must be a positive number of seconds (got {args.duration})")
         if args.record:
-            check_output(Path(args.record), overwrite=False)
+            check_output(Path(args.record), overwrite=False, option="--record", overwrite_option=None)
+        check_rerun(args.rerun)
         configure_logging()
         config = str(args.config) if args.config else None
         factory = make_sinks(args.record, args.rerun, config) if (args.record or args.rerun) else None
@@ -129,6 +137,7 @@ def run_rig(
     Raises:
         ConfigError: bad parameters (including ROS parameter overrides and ``--ros-args``).
         TransportError: the middleware cannot be used.
+        SimulationError: the model failed in a tick; the rig stopped first, its sinks closed.
     """
     from gear_rig_sim.ros.rig import Rig
     from gear_rig_sim.ros.transport.base import make_transport, resolve_backend

@@ -5,12 +5,22 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from gear_rig_sim import __version__
-from gear_rig_sim.cli.options import add_config_options, add_rerun_option, check_output, resolve_params
+from gear_rig_sim.cli.options import add_config_options, add_rerun_option, check_output, check_rerun, resolve_params
 from gear_rig_sim.errors import ConfigError
+from gear_rig_sim.model.channels import samples_in
 from gear_rig_sim.model.params import MODELS
+
+if TYPE_CHECKING:
+    from gear_rig_sim.model.channels import SampleBlock
+    from gear_rig_sim.viewer.sink import RerunSink
+
+#: Largest NPZ output, bytes of float64 arrays (the file is assembled in memory).
+NPZ_MAX_BYTES = 4 * 2**30
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -37,7 +47,19 @@ def simulate(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.duration) and args.duration > 0):
         raise ConfigError("--duration", f"must be a positive number of seconds (got {args.duration})")
     out: Path = args.out
-    check_output(out, args.overwrite)
+    mcap = out.suffix.lower() == ".mcap"
+    if mcap and args.overwrite and out.exists():
+        raise ConfigError("--out", f"{out} exists: MCAP recordings are never overwritten (choose another name)")
+    check_output(out, args.overwrite, overwrite_option=None if mcap else "--overwrite")
+    check_rerun(args.rerun)
+    samples = samples_in(args.duration, params.sample_period)
+    if samples == 0:
+        raise ConfigError(
+            "--duration",
+            f"{args.duration:g} s holds no output sample (the sample period is {params.sample_period:g} s)",
+        )
+    if not mcap:
+        check_tabular_size(out, samples)
 
     from gear_rig_sim.model.params import parse_overrides
     from gear_rig_sim.progress import ProgressBar
@@ -49,7 +71,7 @@ def simulate(args: argparse.Namespace) -> int:
         from gear_rig_sim.viewer.sink import RerunSink
 
         viewer = RerunSink(params, args.rerun)
-    if out.suffix.lower() == ".mcap":
+    if mcap:
         from gear_rig_sim.recording.batch import record_simulation
 
         result = record_simulation(
@@ -59,18 +81,39 @@ def simulate(args: argparse.Namespace) -> int:
         return 130 if result.interrupted else 0
 
     from gear_rig_sim.model.simulator import Simulator
-    from gear_rig_sim.recording.export import write_csv, write_npz
+    from gear_rig_sim.recording.export import CsvWriter, write_npz
 
+    sim = Simulator(params)
     try:
-        block = Simulator(params).run(args.duration, progress=bar, on_block=viewer.write if viewer else None)
+        if out.suffix.lower() == ".csv":
+            with CsvWriter(out) as csv:  # streamed: memory stays bounded however long the run
+                sim.run(args.duration, progress=bar, on_block=lambda b: _both(b, csv.write, viewer), keep=False)
+        else:
+            block = sim.run(args.duration, progress=bar, on_block=viewer.write if viewer else None)
+            write_npz(out, block, {"parameters": params.to_flat(), "version": __version__})
     finally:
         if viewer:
             viewer.close()
-    if out.suffix.lower() == ".csv":
-        write_csv(out, block)
-    else:
-        write_npz(out, block, {"parameters": params.to_flat(), "version": __version__})
     return 0
+
+
+def _both(block: SampleBlock, write: Callable[[SampleBlock], None], viewer: RerunSink | None) -> None:
+    write(block)
+    if viewer is not None:
+        viewer.write(block)
+
+
+def check_tabular_size(out: Path, samples: int) -> None:
+    """Refuse an NPZ run that would not fit in memory (it is assembled whole; CSV is streamed)."""
+    from gear_rig_sim.model.channels import N_CHANNELS
+
+    size = samples * N_CHANNELS * 8
+    if out.suffix.lower() == ".npz" and size > NPZ_MAX_BYTES:
+        raise ConfigError(
+            "--duration",
+            f"{samples} samples make {size / 2**30:.1f} GiB of NPZ arrays, built in memory (at most "
+            f"{NPZ_MAX_BYTES / 2**30:.0f} GiB): shorten the run, lower output.sample_rate, or write .csv or .mcap",
+        )
 
 
 __all__ = ["add_parser", "simulate"]

@@ -20,6 +20,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     sweep.add_argument("--scheduler", metavar="ADDRESS",
         help="with --executor dask: an existing scheduler, e.g. tcp://10.0.0.5:8786 "
         "(default: a LocalCluster on 127.0.0.1)")
+    sweep.add_argument("--storage-option", dest="storage_options", action="append", default=[],
+        metavar="KEY=VALUE",
+        help="fsspec option of a URL --out (repeatable; dotted keys nest), e.g. "
+        "--storage-option endpoint_url=http://127.0.0.1:9000")
     sweep.set_defaults(handler=sweep_command)
 
 
@@ -27,9 +31,14 @@ def sweep_command(args: argparse.Namespace) -> int:
     """Run (or resume) the sweep; exit 1 if a run failed."""
     if args.workers is not None and args.workers < 1:
         raise ConfigError("--workers", f"must be at least 1 (got {args.workers})")
+    from gear_rig_sim.sweeps.storage import parse_storage_options
     from gear_rig_sim.sweeps.sweep import run_sweep
 
-    result = run_sweep(args.scenario, args.out, workers=args.workers, executor=args.executor, scheduler=args.scheduler)
+    options = parse_storage_options(args.storage_options)
+    result = run_sweep(
+        args.scenario, args.out, workers=args.workers, executor=args.executor, scheduler=args.scheduler,
+        storage_options=options,
+    )
     return 0 if result.ok else 1
 
 

@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gear_rig_sim.errors import ConfigError
+
 #: Channel names, in order, with their units.
 CHANNEL_UNITS: dict[str, str] = {
     "t": "s",
@@ -92,3 +94,9 @@ class SampleBlock:
             raise ValueError("no blocks to concatenate")
         return SampleBlock(np.concatenate([b.data for b in blocks], axis=1), blocks[0].sample_period)
 
+
+def samples_in(duration: float, sample_period: float) -> int:
+    """Number of output samples in ``duration`` s (rounded to the nearest whole sample)."""
+    if not (math.isfinite(duration) and duration >= 0.0):
+        raise ConfigError("duration", f"must be a finite, non-negative number of seconds (got {duration})")
+    return int(round(duration / sample_period))

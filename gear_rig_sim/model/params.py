@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
@@ -28,6 +29,13 @@ FAULT_TYPES = ("none", "crack", "chip", "pitting")
 FAULT_WHEELS = ("pinion", "gear")
 PROFILE_TYPES = ("none", "step", "ramp")
 
+#: How far p_b may differ from 2π R_b / N (relative): the paper's Table 1 rounds p_b to
+#: 0.0059 m where 2π R1 / N1 = 0.005906 m.
+BASE_PITCH_TOLERANCE = 0.01
+
+#: Largest number of Newmark steps per output sample (integer counts stay far from overflow).
+MAX_STEPS_PER_SAMPLE = 10**9
+
 _TABLE = "paper Table 1"
 _SEC4 = "paper section 4"
 
@@ -41,12 +49,23 @@ class Spec:
     doc: str
     rule: str = "finite"  #: finite | positive | nonnegative | fraction | choice | bool | int>=N
     choices: tuple[str, ...] = ()  #: the valid values of a ``choice``
+    maximum: float | None = None  #: the largest value accepted (a bound of sanity, in the unit)
+    minimum: float | None = None  #: the smallest value accepted, beyond what ``rule`` says
 
 
-def param(unit: str, doc: str, rule: str = "finite", *, default: Any = None, choices: tuple[str, ...] = ()) -> Any:
+def param(
+    unit: str,
+    doc: str,
+    rule: str = "finite",
+    *,
+    default: Any = None,
+    choices: tuple[str, ...] = (),
+    maximum: float | None = None,
+    minimum: float | None = None,
+) -> Any:
     """Declare a parameter on a section's dataclass field: its unit, doc and rule (and the
     default where the section does not give one, see :func:`section`)."""
-    return field(metadata={"spec": Spec(default, unit, doc, rule, choices)})
+    return field(metadata={"spec": Spec(default, unit, doc, rule, choices, maximum, minimum)})
 
 
 def section(index: int = 0, **defaults: Any) -> Any:
@@ -62,7 +81,7 @@ def section(index: int = 0, **defaults: Any) -> Any:
 class GearBody:
     """One wheel (pinion or gear) and its bearing; SI units (defaults: :class:`Parameters`)."""
 
-    teeth: int = param("", f"tooth number N{{i}} ({_TABLE})", "int>=3")
+    teeth: int = param("", f"tooth number N{{i}} ({_TABLE})", "int>=3", maximum=10_000)
     base_radius: float = param("m", f"base circle radius R{{i}} ({_TABLE})", "positive")
     addendum_radius: float = param("m", f"addendum circle radius A{{i}} ({_TABLE})", "positive")
     mass: float = param("kg", f"mass m{{i}} ({_TABLE})", "positive")
@@ -104,9 +123,10 @@ class Sensor:
     noise_density: float = param(
         "m/s^2/sqrt(Hz)", "accelerometer white-noise density (one-sided)", "nonnegative", default=0.0
     )
-    seed: int = param("", "seed of the noise generator (numpy PCG64)", "int>=0", default=0)
+    seed: int = param("", "seed of the noise generator (numpy PCG64)", "int>=0", default=0, maximum=2**63 - 1)
     oversampling: int = param(
-        "", "internal samples per output sample; > 1 adds an anti-alias FIR and decimation", "int>=1", default=1
+        "", "internal samples per output sample; > 1 adds an anti-alias FIR and decimation", "int>=1", default=1,
+        maximum=1024,
     )
 
 
@@ -116,7 +136,7 @@ class Integrator:
     beta: float = param("", "Newmark beta (1/4: average acceleration)", "nonnegative", default=0.25)
     gamma: float = param("", "Newmark gamma (1/2: no numerical damping)", "nonnegative", default=0.5)
     tolerance: float = param("", "relative tolerance of the implicit step's iteration", "positive", default=1.0e-8)
-    max_iterations: int = param("", "iteration limit of the implicit step", "int>=1", default=25)
+    max_iterations: int = param("", "iteration limit of the implicit step", "int>=1", default=25, maximum=1000)
 
 
 @dataclass(frozen=True)
@@ -137,10 +157,13 @@ class RigSettings:
     """Settings of the live (wall-clock paced) rig."""
 
     real_time_factor: float = param(
-        "", "simulated seconds per wall-clock second of the live rig", "positive", default=1.0
+        "", "simulated seconds per wall-clock second of the live rig", "positive", default=1.0, maximum=1000.0
     )
-    tick_rate: float = param("Hz", "rate at which the live rig advances the model", "positive", default=100.0)
-    publish_rate: float = param("Hz", "rate of the per-quantity topics", "positive", default=100.0)
+    tick_rate: float = param(
+        "Hz", "rate at which the live rig advances the model (1 to 10000)", "positive", default=100.0,
+        minimum=1.0, maximum=10_000.0,
+    )
+    publish_rate: float = param("Hz", "rate of the per-quantity topics", "positive", default=100.0, maximum=1e6)
     publish_clock: bool = param("", "publish /clock with the simulation time", "bool", default=True)
 
 
@@ -156,7 +179,8 @@ class Fault:
         "", "wheel carrying the faulty tooth: pinion | gear", "choice", default="pinion", choices=FAULT_WHEELS
     )
     tooth: int = param(
-        "", "index of the faulty tooth (tooth n meshes in mesh cycles n, n+N, ...)", "int>=0", default=0
+        "", "index of the faulty tooth (tooth n meshes in mesh cycles n, n+N, ...)", "int>=0", default=0,
+        maximum=10_000,
     )
     severity: float = param(
         "", "crack: depth as a fraction of the depth that reaches the centre line; "
@@ -316,10 +340,18 @@ def check_names(values: Mapping[str, Any], what: str) -> dict[str, Any]:
     return dict(values)
 
 
+#: Numbers as YAML 1.2's core schema writes them (no sexagesimal 1:30, no 1_000, no 0x10 for
+#: a float): what a string from ``--set`` or a quoted YAML value must look like.
+_INT_TEXT = re.compile(r"[-+]?[0-9]+")
+_FLOAT_TEXT = re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?")
+
+
 def _coerce(key: str, raw: Any) -> Any:
-    """Check one value against its schema entry and return it in its proper type."""
+    """Check one value against its schema entry and return it in its proper type (strings, as
+    ``--set`` gives them, must spell a value of that type)."""
     spec = SCHEMA[key]
     rule = spec.rule
+    text = raw.strip() if isinstance(raw, str) else None
     if rule == "choice":
         if raw not in spec.choices:
             raise ConfigError(key, f"must be one of {', '.join(spec.choices)} (got {raw!r})")
@@ -327,25 +359,30 @@ def _coerce(key: str, raw: Any) -> Any:
     if rule == "bool":
         if isinstance(raw, bool):
             return raw
-        if isinstance(raw, str) and raw.lower() in ("true", "false"):
-            return raw.lower() == "true"
+        if text is not None and text.lower() in ("true", "false"):
+            return text.lower() == "true"
         raise ConfigError(key, f"must be true or false (got {raw!r})")
     if isinstance(raw, bool):
         raise ConfigError(key, f"must be a number, not a boolean (got {raw!r})")
     if rule.startswith("int"):
-        if isinstance(raw, float) and raw.is_integer():
+        if text is not None and _INT_TEXT.fullmatch(text):
+            raw = int(text)
+        elif isinstance(raw, float) and raw.is_integer():
             raw = int(raw)
         if not isinstance(raw, int):
             raise ConfigError(key, f"must be an integer (got {raw!r})")
         low = int(rule.partition(">=")[2])
         if raw < low:
             raise ConfigError(key, f"must be at least {low} (got {raw})")
+        if spec.maximum is not None and raw > spec.maximum:
+            raise ConfigError(key, f"must be at most {int(spec.maximum)} (got {raw})")
         return raw
-    if isinstance(raw, str):
-        try:
-            raw = float(raw)  # YAML 1.1 reads 1e6 as a string
-        except ValueError:
-            raise ConfigError(key, f"must be a number (got {raw!r})") from None
+    if text is not None:
+        if text.lower().lstrip("+-").lstrip(".") in ("nan", "inf", "infinity"):
+            raise ConfigError(key, f"must be finite (got {raw!r})")
+        if not _FLOAT_TEXT.fullmatch(text):
+            raise ConfigError(key, f"must be a number (got {raw!r})")
+        raw = float(text)
     if not isinstance(raw, (int, float)):
         raise ConfigError(key, f"must be a number (got {raw!r})")
     value = float(raw)
@@ -358,6 +395,10 @@ def _coerce(key: str, raw: Any) -> Any:
         raise ConfigError(key, f"must not be negative (got {value:g}{unit})")
     if rule == "fraction" and not 0.0 <= value < 1.0:
         raise ConfigError(key, f"must lie in [0, 1) (got {value:g})")
+    if spec.maximum is not None and value > spec.maximum:
+        raise ConfigError(key, f"must be at most {spec.maximum:g}{unit} (got {value:g}{unit})")
+    if spec.minimum is not None and value < spec.minimum:
+        raise ConfigError(key, f"must be at least {spec.minimum:g}{unit} (got {value:g}{unit})")
     return value
 
 
@@ -390,6 +431,13 @@ def _check_physics(p: Parameters) -> None:
             "mesh.base_pitch",
             f"the nominal contact ratio (eq. 6) is {m_p:.3f} < 1: the teeth would lose contact",
         )
+    pitch = 2.0 * math.pi * r1 / p.pinion.teeth  # the base pitch of an involute wheel, p_b = 2π R_b / N
+    if abs(p.mesh.base_pitch / pitch - 1.0) > BASE_PITCH_TOLERANCE:
+        raise ConfigError(
+            "mesh.base_pitch",
+            f"{p.mesh.base_pitch:g} m contradicts the wheels: 2π R1/N1 = {pitch:.6g} m "
+            f"(base pitch, tooth number and base radius must agree within {BASE_PITCH_TOLERANCE:.0%})",
+        )
     if abs(p.load.drive_torque) > p.load.max_torque:
         raise ConfigError(
             "load.drive_torque",
@@ -400,7 +448,14 @@ def _check_physics(p: Parameters) -> None:
         raise ConfigError("integrator.gamma", f"must lie in [0.5, 1] (got {integ.gamma:g})")
     if not 0.0 < integ.beta <= 0.5:
         raise ConfigError("integrator.beta", f"must lie in (0, 0.5] (got {integ.beta:g})")
-    steps = 1.0 / (p.output.sample_rate * integ.dt)
+    rate_dt = p.output.sample_rate * integ.dt
+    steps = 1.0 / rate_dt if rate_dt > 0.0 else math.inf
+    if not steps <= MAX_STEPS_PER_SAMPLE:
+        raise ConfigError(
+            "integrator.dt",
+            f"{integ.dt:g} s makes {steps:.3g} steps per output sample (at most "
+            f"{MAX_STEPS_PER_SAMPLE:.0e}; raise integrator.dt or lower output.sample_rate)",
+        )
     if steps < 1.0 - 1e-9:
         raise ConfigError(
             "output.sample_rate",
@@ -446,50 +501,173 @@ def from_flat(values: Mapping[str, Any]) -> Parameters:
     return params
 
 
+#: Deepest nesting of a parameter file's names (``section.name``; a little slack for errors to
+#: name the unknown key rather than its depth).
+MAX_NAME_DEPTH = 4
+
+#: Deepest nesting any YAML file of the project may have (refused while parsing, before the
+#: recursion of the composer or of a reader runs out).
+MAX_YAML_DEPTH = 32
+
+
 def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Nested mappings to dotted names; ``ros__parameters`` levels are unwrapped."""
+    """Nested mappings to dotted names."""
     flat: dict[str, Any] = {}
+    if prefix.count(".") >= MAX_NAME_DEPTH:
+        raise ConfigError(f"{prefix}...", "nested too deeply to be a parameter (names are SECTION.NAME)")
     for key, value in tree.items():
-        key = str(key)
-        if isinstance(value, Mapping) and "ros__parameters" in value:
-            flat.update(flatten(value["ros__parameters"], prefix))
-        elif isinstance(value, Mapping):
+        if isinstance(value, Mapping):
             flat.update(flatten(value, f"{prefix}{key}."))
         else:
             flat[f"{prefix}{key}"] = value
     return flat
 
 
-def read_yaml(path: str | Path) -> dict[str, Any]:
-    """Read a parameter file (plain nested YAML or a ROS 2 params file) as dotted names."""
-    path = Path(path)
+class YamlTooDeep(yaml.YAMLError):
+    """A YAML document nested deeper than :data:`MAX_YAML_DEPTH`."""
+
+
+class Yaml12Loader(yaml.SafeLoader):
+    """PyYAML's safe loader with YAML 1.2's core schema for plain scalars, refusing documents
+    nested deeper than :data:`MAX_YAML_DEPTH`.
+
+    PyYAML implements YAML 1.1, where ``1:30`` is 90 (sexagesimal), ``yes``/``on`` are true,
+    ``010`` is 8 (octal) and ``1_000`` is 1000; under 1.2 the first two are strings and the
+    others 10 and a string. ROS 2's own parser and most users read the file as 1.2.
+    """
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self._depth = 0
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        self._depth += 1
+        try:
+            if self._depth > MAX_YAML_DEPTH + 1:
+                raise YamlTooDeep(f"nested more than {MAX_YAML_DEPTH} levels deep")
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+
+Yaml12Loader.yaml_implicit_resolvers = {
+    first: [(tag, regexp) for tag, regexp in resolvers if tag.rsplit(":", 1)[-1] not in ("bool", "int", "float")]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
+Yaml12Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF")
+)
+Yaml12Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:int", re.compile(r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$"), list("-+0123456789")
+)
+Yaml12Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"),
+    list("-+.0123456789"),
+)
+
+
+def _construct_int(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> int:
+    text = str(loader.construct_scalar(node))
+    if text.startswith(("0o", "0x")):
+        return int(text[2:], 8 if text[1] == "o" else 16)
+    return int(text, 10)  # 010 is ten under YAML 1.2
+
+
+Yaml12Loader.add_constructor("tag:yaml.org,2002:int", _construct_int)
+
+
+def load_yaml(text: str, source: str) -> Any:
+    """Parse YAML text with :class:`Yaml12Loader`; every failure is a ConfigError naming ``source``."""
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(str(path), f"cannot read the parameter file ({exc.strerror})") from None
-    try:
-        tree = yaml.safe_load(text)
+        return yaml.load(text, Loader=Yaml12Loader)
+    except (YamlTooDeep, RecursionError):
+        raise ConfigError(source, f"nested too deeply (more than {MAX_YAML_DEPTH} levels)") from None
     except yaml.YAMLError as exc:
-        raise ConfigError(str(path), f"not valid YAML ({exc})") from None
+        raise ConfigError(source, f"not valid YAML ({' '.join(str(exc).split())})") from None
+
+
+def read_text(path: str | Path, what: str) -> str:
+    """The UTF-8 text of ``path``; a ConfigError naming the file if it cannot be read as such."""
+    path = Path(path)
+    if path.is_dir():
+        raise ConfigError(str(path), f"is a folder, not {what}")
+    try:
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(str(path), f"is not UTF-8 text (byte {exc.start}): not {what}") from None
+    except OSError as exc:
+        raise ConfigError(str(path), f"cannot read {what} ({exc.strerror})") from None
+
+
+def _node_pattern(key: str) -> re.Pattern[str]:
+    """A params-file node key (``/**``, ``/ns/*``, ``name``) as a regex on ``/ns/name`` (rcl's rules)."""
+    key = key if key.startswith("/") else "/" + key
+    parts = []
+    for token in key.strip("/").split("/"):
+        parts.append("(/[^/]+)*" if token == "**" else "/" + re.escape(token).replace(r"\*", "[^/]*"))
+    return re.compile("".join(parts) + "$")
+
+
+def is_params_file(tree: Any) -> bool:
+    """``tree`` is a ROS 2 params file (node sections holding ``ros__parameters``)."""
+    return isinstance(tree, Mapping) and any(
+        isinstance(section, Mapping) and "ros__parameters" in section for section in tree.values()
+    )
+
+
+def params_file_values(tree: Any, node_path: str, source: str) -> dict[str, Any]:
+    """The parameters (dotted names) that rcl gives the node ``node_path`` from a params file:
+    the sections whose key matches it (``/**``, ``/**/NAME``, ``NAME``, ``/NS/NAME``, ``*``),
+    in file order; other nodes' sections are not applied."""
+    if not isinstance(tree, Mapping):
+        raise ConfigError(source, "a ROS 2 params file must hold a mapping of node names")
+    values: dict[str, Any] = {}
+    for key, section in tree.items():
+        if not isinstance(section, Mapping) or "ros__parameters" not in section:
+            raise ConfigError(source, f"node section {key!r} has no ros__parameters")
+        if _node_pattern(str(key)).match(node_path):
+            params = section["ros__parameters"]
+            if not isinstance(params, Mapping):
+                raise ConfigError(source, f"{key}: ros__parameters must be a mapping of names to values")
+            values.update(flatten(params))
+    return values
+
+
+#: The node a ROS 2 params file given as ``--config`` is read for (the rig's default name).
+DEFAULT_NODE_PATH = "/gear_rig"
+
+
+def read_yaml(path: str | Path, node_path: str = DEFAULT_NODE_PATH) -> dict[str, Any]:
+    """Read a parameter file as dotted names: plain nested YAML (this project's files), or a
+    ROS 2 params file, of which only the sections for ``node_path`` apply (rcl's rules; a file
+    with none for it is an error, not a silent run on the defaults)."""
+    source = str(path)
+    tree = load_yaml(read_text(path, "a parameter file"), source)
     if tree is None:
         return {}
     if not isinstance(tree, Mapping):
-        raise ConfigError(str(path), "a parameter file must hold a mapping of names to values")
-    return flatten(tree)
+        raise ConfigError(source, "a parameter file must hold a mapping of names to values")
+    if not is_params_file(tree):
+        return flatten(tree)
+    values = params_file_values(tree, node_path, source)
+    if not values and not any(_node_pattern(str(key)).match(node_path) for key in tree):
+        sections = ", ".join(str(key) for key in tree)
+        raise ConfigError(source, f"no section of this ROS 2 params file applies to the node {node_path} "
+                                  f"(sections: {sections}); use {node_path.rsplit('/', 1)[-1]}: or /**:")
+    return values
 
 
 def parse_overrides(items: Iterable[str]) -> dict[str, Any]:
-    """``KEY=VALUE`` strings (VALUE read as YAML) to a mapping of dotted names."""
+    """``KEY=VALUE`` strings to a mapping of dotted names; each VALUE stays a string, read as its
+    parameter's type when validated (so ``1:30`` or ``yes`` are refused, not reinterpreted)."""
     overrides: dict[str, Any] = {}
     for item in items:
         key, sep, text = item.partition("=")
         key = key.strip()
         if not sep or not key:
             raise ConfigError(item, "an override must look like KEY=VALUE")
-        try:
-            overrides[key] = yaml.safe_load(text) if text.strip() else text
-        except yaml.YAMLError:
-            overrides[key] = text
+        overrides[key] = text.strip()
     return overrides
 
 

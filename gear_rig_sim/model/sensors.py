@@ -25,8 +25,8 @@ import math
 
 import numpy as np
 
-from gear_rig_sim.model.params import Sensor
 from gear_rig_sim.model.channels import INDEX
+from gear_rig_sim.model.params import Sensor
 
 ACCEL_ROWS: tuple[int, ...] = tuple(INDEX[name] for name in ("accel_x", "accel_y", "accel_t", "accel_r"))
 #: Group delay of the anti-alias filter, output samples.

@@ -17,11 +17,11 @@ import numpy as np
 
 from gear_rig_sim.errors import ConfigError, SimulationError
 from gear_rig_sim.model import dynamics as dyn
+from gear_rig_sim.model.channels import CHANNELS, N_CHANNELS, SampleBlock, samples_in
 from gear_rig_sim.model.constants import pack_constants
 from gear_rig_sim.model.geometry import MODEL_CODES, TORSIONAL
 from gear_rig_sim.model.params import MODELS, Parameters
 from gear_rig_sim.model.sensors import SensorChain
-from gear_rig_sim.model.channels import N_CHANNELS, SampleBlock
 from gear_rig_sim.model.steady_state import steady_state
 from gear_rig_sim.model.torque_profile import TorqueProfile
 
@@ -178,6 +178,12 @@ class Simulator:
         out = self._sensors.process(raw)
         if self._sensors.oversampling > 1:
             out[0] = (first + np.arange(n_samples)) * self.sample_period
+        if not np.isfinite(out).all():
+            row, col = (int(i) for i in np.argwhere(~np.isfinite(out))[0])
+            raise SimulationError(
+                f"{self.model} model: the output channel {CHANNELS[row]} is {out[row, col]} at "
+                f"t = {(first + col) * self.sample_period:.9g} s (a parameter out of any physical range?)"
+            )
         return SampleBlock(out, self.sample_period)
 
     def _advance_raw(self, n_samples: int) -> np.ndarray:
@@ -200,11 +206,14 @@ class Simulator:
         progress: ProgressCallback | None = None,
         chunk_samples: int | None = None,
         on_block: Callable[[SampleBlock], None] | None = None,
+        keep: bool = True,
     ) -> SampleBlock:
         """Advance by ``duration`` seconds and return every sample as one block.
 
         The run goes in chunks (default: about 5e5 steps each); after each, ``on_block(chunk)``
-        (a sink, e.g. the viewer) and ``progress(done, total)`` are called.
+        (a sink, e.g. the viewer) and ``progress(done, total)`` are called. With ``keep=False``
+        the chunks are only handed to ``on_block`` (memory stays bounded) and the block
+        returned is empty.
         """
         total = samples_in(duration, self.sample_period)
         chunk = chunk_samples or max(1, int(5e5 / self._decimation))
@@ -213,7 +222,8 @@ class Simulator:
         while done < total:
             n = min(chunk, total - done)
             block = self.advance(n)
-            blocks.append(block)
+            if keep:
+                blocks.append(block)
             if on_block is not None:
                 on_block(block)
             done += n
@@ -228,10 +238,3 @@ class Simulator:
             raise SimulationError(
                 f"{self.model} model at t = {self.time:.9g} s: {_STATUS_TEXT.get(status, status)}"
             )
-
-
-def samples_in(duration: float, sample_period: float) -> int:
-    """Number of output samples in ``duration`` s (rounded to the nearest whole sample)."""
-    if not (math.isfinite(duration) and duration >= 0.0):
-        raise ConfigError("duration", f"must be a finite, non-negative number of seconds (got {duration})")
-    return int(round(duration / sample_period))

@@ -15,6 +15,7 @@ from typing import Any
 
 from gear_rig_sim.interrupts import StopRequest, stop_on_signals
 from gear_rig_sim.model.params import Parameters
+from gear_rig_sim.recording.recorder import ChunkPolicy
 from gear_rig_sim.recording.sink import RecorderSink
 
 
@@ -44,6 +45,7 @@ def record_simulation(
     config_path: str | Path | None = None,
     progress: Callable[[int, int], None] | None = None,
     atomic: bool = False,
+    chunks: ChunkPolicy | None = None,
     catch_signals: bool = True,
     extra_sinks: Sequence[Any] = (),
 ) -> RecordResult:
@@ -57,22 +59,25 @@ def record_simulation(
             :class:`~gear_rig_sim.recording.sink.RecorderSink`).
         progress: ``progress(done, total)`` in samples, after each block.
         atomic: write under a temporary name, rename when complete.
+        chunks: when the recorder closes a chunk (default: 1 s of simulated or wall time).
         catch_signals: SIGINT/SIGTERM stop the run and finish the file (main thread only);
             the result then says ``interrupted``.
         extra_sinks: objects with ``write(block)`` and ``close()`` (e.g. the Rerun viewer) fed
             the same blocks; closed at the end.
 
     Raises:
-        RecorderError: the file cannot be written.
+        RecorderError: the file cannot be written (unless ``atomic``, what was written is then
+            kept as ``<out_path>.incomplete``: see :class:`~gear_rig_sim.recording.recorder.Recorder`).
         SimulationError: the integration failed (the file keeps what was computed, unless
             ``atomic``).
     """
-    from gear_rig_sim.model.simulator import Simulator, samples_in
+    from gear_rig_sim.model.channels import samples_in
+    from gear_rig_sim.model.simulator import Simulator
 
     sim = Simulator(params)
     total = samples_in(duration, sim.sample_period)
     sink = RecorderSink(
-        out_path, params, labels=labels, overrides=overrides, config_path=config_path, atomic=atomic
+        out_path, params, labels=labels, overrides=overrides, config_path=config_path, atomic=atomic, chunks=chunks
     )
     step = max(sink.samples_per_message, BLOCK_SAMPLES // sink.samples_per_message * sink.samples_per_message)
     started = time.perf_counter()

@@ -1,7 +1,9 @@
 """Tabular sinks: a run's samples as CSV or NPZ (the DESIGN.md column contract).
 
-Files are written under a temporary name and renamed when complete, so an interrupted run
-never leaves a half-written file under the final name.
+Files are written under a temporary name and renamed when complete, so an interrupted or
+failed run never leaves a half-written file under the final name; the final file gets the
+mode the umask gives new files. CSV is streamed block by block; NPZ is assembled whole.
+Write failures are :class:`~gear_rig_sim.errors.GearRigError` naming the file.
 """
 
 from __future__ import annotations
@@ -12,32 +14,84 @@ import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from types import TracebackType
+from typing import IO, Any
 
 import numpy as np
 
+from gear_rig_sim.errors import GearRigError
 from gear_rig_sim.model.channels import CHANNELS, SampleBlock
 
 TABULAR_SUFFIXES = (".csv", ".npz")
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 @contextmanager
 def atomic_path(path: Path) -> Iterator[Path]:
     """A temporary path beside ``path`` that replaces it only if the block succeeds."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    except OSError as exc:
+        raise GearRigError(f"{path}: cannot create a file there ({exc.strerror})") from None
     os.close(fd)
     tmp_path = Path(tmp)
     try:
         yield tmp_path
+        os.chmod(tmp_path, 0o666 & ~_umask())  # mkstemp makes 0600; a new file follows the umask
         os.replace(tmp_path, path)
+    except OSError as exc:
+        raise GearRigError(
+            f"{path}: writing failed ({exc.strerror or exc}); nothing was left under that name"
+        ) from None
     finally:
         tmp_path.unlink(missing_ok=True)
 
 
+class CsvWriter:
+    """A CSV file written block by block: one row per sample, the header of :data:`CHANNELS`,
+    full double precision; the file appears under its name when closed without error."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self._atomic = atomic_path(path)
+        self._handle: IO[str] | None = None
+
+    def __enter__(self) -> CsvWriter:
+        tmp = self._atomic.__enter__()
+        self._handle = open(tmp, "w", encoding="ascii")
+        self._handle.write(",".join(CHANNELS) + "\n")
+        return self
+
+    def write(self, block: SampleBlock) -> None:
+        """Append the samples of ``block``."""
+        assert self._handle is not None, "use CsvWriter in a with statement"
+        try:
+            np.savetxt(self._handle, block.data.T, delimiter=",", fmt="%.17g")
+        except OSError as exc:
+            raise GearRigError(f"{self.path}: writing failed ({exc.strerror or exc}); nothing was left under "
+                               "that name") from None
+
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
+        assert self._handle is not None
+        try:
+            self._handle.close()
+        except OSError as error:
+            if exc is None:
+                exc_type, exc, tb = type(error), error, error.__traceback__
+        self._atomic.__exit__(exc_type, exc, tb)
+
+
 def write_csv(path: Path, block: SampleBlock) -> None:
-    """One row per sample, the header of :data:`CHANNELS`, full double precision."""
-    with atomic_path(path) as tmp:
-        np.savetxt(tmp, block.data.T, delimiter=",", header=",".join(CHANNELS), comments="", fmt="%.17g")
+    """The samples of ``block`` as a CSV file (see :class:`CsvWriter`)."""
+    with CsvWriter(path) as csv:
+        csv.write(block)
 
 
 def write_npz(path: Path, block: SampleBlock, metadata: dict[str, Any]) -> None:

@@ -6,14 +6,21 @@ simulated second) makes the bottleneck there:
 
 - message records of the open chunk are kept as a list of byte strings and joined once when
   the chunk closes (no per-message stream writes);
-- the zstd level is chosen here (:data:`ZSTD_LEVEL`); no chunk CRC (rosbag2's default too);
+- the zstd level is chosen here (:data:`ZSTD_LEVEL`);
 - schemas and channels go to the data section *outside* chunks, as soon as they are
   registered, so a file cut short (the process killed) still describes every chunk it holds.
 
 The file is a standard MCAP v0 file: header, data section (schemas, channels, metadata,
 attachments, chunks each followed by their message indexes), data end, summary (schemas,
-channels, statistics, chunk/attachment/metadata indexes, summary offsets), footer with the
-summary CRC. Times are integer nanoseconds. One thread owns an instance.
+channels, statistics, chunk/attachment/metadata indexes, summary offsets), footer. Times are
+integer nanoseconds. One thread owns an instance.
+
+Integrity (what :mod:`gear_rig_sim.recording.dataset` checks): each chunk carries the CRC32 of
+its uncompressed records (``uncompressed_crc``), the data end the CRC32 of the data section
+(every byte from the leading magic to the data end record), the footer the CRC32 of the summary
+and footer (the MCAP spec's definitions, which ``mcap``'s readers check with
+``validate_crcs=True``), each attachment its own CRC32, and each metadata record the CRC32 of its
+name and pairs under :data:`METADATA_CRC_KEY` (:func:`metadata_crc`), since MCAP gives metadata none.
 """
 
 from __future__ import annotations
@@ -49,8 +56,26 @@ MAGIC = b"\x89MCAP0\r\n"
 #: full-precision samples hardly compress, and the recorder's cost matters more.
 ZSTD_LEVEL = -1
 
+#: Metadata key under which each metadata record carries its :func:`metadata_crc`.
+METADATA_CRC_KEY = "gear_rig_sim.crc32"
+
 _MESSAGE_HEADER = struct.Struct("<BQHIQQ")  # opcode, length, channel, sequence, log, publish
 _CHUNK_HEADER = struct.Struct("<BQQQQI")  # opcode, length, start, end, uncompressed size, crc
+
+
+def metadata_crc(name: str, pairs: Mapping[str, str]) -> str:
+    """CRC32 (decimal) of a metadata record: its name, then its pairs other than
+    :data:`METADATA_CRC_KEY` sorted by key, each string UTF-8 after its 4-byte little-endian
+    length (MCAP's encoding)."""
+    texts = [name]
+    for key in sorted(pairs):
+        if key != METADATA_CRC_KEY:
+            texts += (key, pairs[key])
+    crc = 0
+    for text in texts:
+        data = text.encode()
+        crc = zlib.crc32(data, zlib.crc32(struct.pack("<I", len(data)), crc))
+    return str(crc)
 
 
 class McapFileWriter:
@@ -79,6 +104,7 @@ class McapFileWriter:
         self._chunk_end_ns = 0
         self._chunk_index: dict[int, list[tuple[int, int]]] = {}
         self._finished = False
+        self._data_crc = 0
 
     @property
     def chunk_bytes(self) -> int:
@@ -93,6 +119,7 @@ class McapFileWriter:
     def _emit(self, data: bytes | memoryview) -> None:
         self._stream.write(data)
         self._offset += len(data)
+        self._data_crc = zlib.crc32(data, self._data_crc)
 
     def _emit_record(self, record: McapRecord) -> tuple[int, int]:
         """Write one record; returns its (offset, length)."""
@@ -162,7 +189,7 @@ class McapFileWriter:
         start = self._offset
         self._emit(
             _CHUNK_HEADER.pack(
-                Opcode.CHUNK, body, self._chunk_start_ns, self._chunk_end_ns, len(raw), 0
+                Opcode.CHUNK, body, self._chunk_start_ns, self._chunk_end_ns, len(raw), zlib.crc32(raw)
             )
             + struct.pack("<I", len(compression))
             + compression
@@ -194,8 +221,10 @@ class McapFileWriter:
         self._stream.flush()
 
     def add_metadata(self, name: str, data: Mapping[str, str]) -> None:
-        """Write a metadata record (outside chunks)."""
-        offset, length = self._emit_record(Metadata(name=name, metadata=dict(data)))
+        """Write a metadata record (outside chunks), with its :data:`METADATA_CRC_KEY`."""
+        pairs = {key: value for key, value in data.items() if key != METADATA_CRC_KEY}
+        pairs[METADATA_CRC_KEY] = metadata_crc(name, pairs)
+        offset, length = self._emit_record(Metadata(name=name, metadata=pairs))
         self._metadata_indexes.append(MetadataIndex(offset=offset, length=length, name=name))
 
     def add_attachment(self, log_ns: int, create_ns: int, name: str, media_type: str, data: bytes) -> None:
@@ -222,7 +251,7 @@ class McapFileWriter:
             return
         self._finished = True
         self.close_chunk()
-        self._emit_record(DataEnd(data_section_crc=0))
+        self._emit_record(DataEnd(data_section_crc=self._data_crc))
         summary_start = self._offset
         builder = RecordBuilder()
         offsets: list[SummaryOffset] = []

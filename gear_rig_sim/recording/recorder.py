@@ -29,6 +29,14 @@ Lifecycle (rosbags' writer style): ``__init__`` validates and refuses to overwri
 :meth:`Recorder.add_channel` returns a handle, :meth:`Recorder.write`, :meth:`Recorder.close`
 (safe to repeat); the context manager only calls open/close. Every failure is a
 :class:`~gear_rig_sim.errors.RecorderError`.
+
+A write error (disk full, I/O error) stops the recorder: the file, which cannot be finished, is
+renamed to ``<name>.incomplete`` beside it (``.incomplete.1``, … if taken; never over a file),
+so the final name never holds a partial file and the chunks already written stay readable
+(``dataset.load(path, allow_truncated=True)``); the error names both paths. ``atomic``
+recordings write to a ``.part`` name throughout and leave it to :meth:`Recorder.abort`. A
+process killed outright (SIGKILL) runs no code: its file keeps every complete chunk under the
+name it was writing.
 """
 
 from __future__ import annotations
@@ -182,7 +190,10 @@ class Recorder:
         try:
             writer.start(profile="ros2", library=f"gear_rig_sim/{__version__}")
         except OSError as exc:
-            raise RecorderError(f"{self.write_path}: cannot write ({exc.strerror})") from None
+            self._closed = True
+            self._shutdown()
+            self.write_path.unlink(missing_ok=True)
+            raise RecorderError(f"{self.write_path}: cannot write ({exc.strerror}); removed it") from None
         self._worker = Worker(
             f"mcap-writer:{self.path.name}",
             _QUEUE_DEPTH,
@@ -199,27 +210,27 @@ class Recorder:
         if worker is None:
             return
         try:
-            try:
-                worker.submit(self._finish)
-                worker.close()
-            except WorkerError as exc:
-                raise self._failed(exc) from (exc.__cause__ or exc)
-        finally:
-            worker.close(discard=True)  # ends the thread if finishing failed; no-op otherwise
-            if self._stream is not None:
-                self._stream.close()
+            worker.submit(self._finish)
+            worker.close()
+        except WorkerError as exc:
+            raise self._failed(exc) from (exc.__cause__ or exc)
+        except BaseException:
+            self._shutdown()
+            raise
+        error = self._shutdown()
+        if error is not None:
+            raise self._failed(error) from error
         if self.atomic:
-            os.replace(self.write_path, self.path)
+            try:
+                os.replace(self.write_path, self.path)
+            except OSError as exc:
+                raise RecorderError(f"{self.write_path}: cannot rename to {self.path} ({exc.strerror})") from None
 
     def abort(self) -> None:
         """Stop without finishing: close the file as it is (and remove it if ``atomic``)."""
-        if self._closed:
-            return
-        self._closed = True
-        if self._worker is not None:
-            self._worker.close(discard=True)
-        if self._stream is not None:
-            self._stream.close()
+        if not self._closed:
+            self._closed = True
+            self._shutdown()
         if self.atomic and self.write_path.exists():
             self.write_path.unlink()
 
@@ -321,9 +332,56 @@ class Recorder:
             raise RecorderError(f"{self.path}: recorder already closed")
         return self._worker, self._writer
 
-    def _failed(self, exc: WorkerError) -> RecorderError:
-        """The recorder's error for a failure of the writer thread."""
-        return RecorderError(f"{self.write_path}: writing failed ({exc})")
+    def _failed(self, exc: BaseException) -> RecorderError:
+        """The recorder's error for a failure of the writer thread (or of closing the file):
+        the recorder is closed, and a file written under its final name is moved aside."""
+        self._closed = True
+        self._shutdown()
+        message = f"{self.write_path}: writing failed ({exc})"
+        if self.atomic:
+            return RecorderError(message)
+        return RecorderError(f"{message}; {self._set_aside()}")
+
+    def _shutdown(self) -> OSError | None:
+        """End the writer thread (dropping what is queued) and close the file; returns the
+        error of closing it, if any (the buffered tail could not be written)."""
+        if self._worker is not None:
+            self._worker.close(discard=True)
+        stream, self._stream = self._stream, None
+        if stream is None:
+            return None
+        try:
+            stream.close()
+        except OSError as exc:
+            return exc
+        return None
+
+    def _set_aside(self) -> str:
+        """Rename the unfinished file to a free ``<name>.incomplete[.N]`` beside it (never over
+        another file); returns what was done, for the error message."""
+        for n in range(1000):
+            aside = self.path.with_name(f"{self.path.name}.incomplete{f'.{n}' if n else ''}")
+            try:
+                os.link(self.write_path, aside)
+            except FileExistsError:
+                continue
+            except OSError:  # no hard links on this file system: rename if the name is free
+                if aside.exists():
+                    continue
+                try:
+                    os.rename(self.write_path, aside)
+                except OSError as exc:
+                    return f"the unfinished file stays in {self.write_path} (cannot rename it: {exc.strerror})"
+            else:
+                try:
+                    self.write_path.unlink()
+                except OSError as exc:
+                    return f"the unfinished file is in {aside}, and still in {self.write_path} ({exc.strerror})"
+            return (
+                f"what was recorded is kept in {aside} "
+                "(gear_rig_sim.recording.dataset.load(path, allow_truncated=True) reads it)"
+            )
+        return f"the unfinished file stays in {self.write_path} (no free .incomplete name beside it)"
 
     def _submit(self, job: Callable[[McapFileWriter], object]) -> None:
         """Queue ``job(writer)`` for the writer thread."""

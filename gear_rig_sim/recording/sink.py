@@ -17,10 +17,10 @@ import numpy as np
 
 from gear_rig_sim import __version__
 from gear_rig_sim.errors import RecorderError
-from gear_rig_sim.model.params import Parameters
 from gear_rig_sim.model.channels import CHANNELS, INDEX
+from gear_rig_sim.model.params import Parameters
 from gear_rig_sim.recording.mcapfile import ZSTD_LEVEL
-from gear_rig_sim.recording.recorder import Channel, Recorder
+from gear_rig_sim.recording.recorder import Channel, ChunkPolicy, Recorder
 from gear_rig_sim.recording.rosbag2 import (
     LABEL_PREFIX,
     METADATA_NAME,
@@ -80,7 +80,7 @@ class RecorderSink:
         labels: scenario labels (name → value), stored as strings.
         overrides: the ``--set`` overrides of the run (stored as JSON).
         config_path: the parameter file the run started from (attached verbatim).
-        atomic, zstd_level: see :class:`~gear_rig_sim.recording.recorder.Recorder`.
+        atomic, chunks, zstd_level: see :class:`~gear_rig_sim.recording.recorder.Recorder`.
         resolve: a topic name as the node resolves it (``~/x`` → ``/<ns>/<node>/x``; default:
             the node ``gear_rig`` without namespace).
     """
@@ -94,6 +94,7 @@ class RecorderSink:
         overrides: Mapping[str, Any] | None = None,
         config_path: str | Path | None = None,
         atomic: bool = False,
+        chunks: ChunkPolicy | None = None,
         zstd_level: int = ZSTD_LEVEL,
         resolve: Callable[[str], str] = resolve_topic,
     ) -> None:
@@ -107,7 +108,7 @@ class RecorderSink:
             raise RecorderError(f"{self.config_path}: the config file to attach does not exist")
         custom = {"model": params.model, VERSION_KEY: __version__}
         custom.update({f"{LABEL_PREFIX}{k}": v for k, v in self.labels.items()})
-        self.recorder = Recorder(path, atomic=atomic, zstd_level=zstd_level, custom_data=custom)
+        self.recorder = Recorder(path, atomic=atomic, chunks=chunks, zstd_level=zstd_level, custom_data=custom)
         rate = params.output.sample_rate
         self.samples_per_message = max(1, round(rate / params.rig.tick_rate))
         self.diagnostics_every = max(1, round(rate))

@@ -5,6 +5,11 @@ what they left at the start of its next tick (:meth:`CommandInbox.take`). A torq
 be finite and within ``load.max_torque``; refusals are counted and logged at most once a
 :data:`REFUSAL_LOG_PERIOD`, with their count. Only :data:`LIVE_PARAMETERS` may change while
 the rig runs.
+
+Every torque command received is counted once, at once: *accepted* (valid; applied by a tick,
+or waiting for the next one), *refused* (invalid, or refused by the model when applied) or
+*superseded* (valid, but replaced by a newer command or ``load.drive_torque`` change before a
+tick applied it). So accepted + refused + superseded is always the number received.
 """
 
 from __future__ import annotations
@@ -62,6 +67,7 @@ class Inputs:
 
     torque: float | None = None  #: N m
     received: float | None = None  #: s (transport clock) the torque arrived
+    command: bool = False  #: the torque came from ``~/torque_cmd`` (not a parameter change)
     real_time_factor: float | None = None
     profile: TorqueProfileSettings | None = None
 
@@ -77,12 +83,13 @@ class CommandInbox:
 
     def __init__(self, params: Parameters, log: Any) -> None:
         self.params = params
-        self.accepted = 0  #: torque commands accepted
+        self.accepted = 0  #: torque commands accepted (applied, or waiting for a tick)
         self.dropped = 0  #: torque commands refused
+        self.superseded = 0  #: torque commands replaced by a newer torque before a tick applied them
         self.refusals = RefusalLog(log, REFUSAL_LOG_PERIOD)
         self._log = log
         self._lock = threading.Lock()
-        self._torque: tuple[float, float] | None = None  # (N m, time received)
+        self._torque: tuple[float, float, bool] | None = None  # (N m, time received, from a command)
         self._rtf: float | None = None
         self._profile: TorqueProfileSettings | None = None
 
@@ -95,14 +102,24 @@ class CommandInbox:
             )
             return False
         with self._lock:
-            self._torque = (value, now)
+            self._replace_torque((value, now, True))
             self.accepted += 1
         return True
 
-    def refuse(self, now: float, reason: str) -> None:
-        """Count and log one refused command."""
+    def _replace_torque(self, torque: tuple[float, float, bool]) -> None:
+        """Hold ``torque`` for the next tick; a command held before is superseded (lock held)."""
+        if self._torque is not None and self._torque[2]:
+            self.accepted -= 1
+            self.superseded += 1
+        self._torque = torque
+
+    def refuse(self, now: float, reason: str, accepted: bool = False) -> None:
+        """Count and log one refused command; ``accepted``: it had been counted as accepted
+        (the model refused it when a tick applied it)."""
         with self._lock:
             self.dropped += 1
+            if accepted:
+                self.accepted -= 1
         self.refusals.refused(now, reason)
 
     def parameter_change(self, changes: dict[str, Any], now: float) -> str | None:
@@ -113,7 +130,7 @@ class CommandInbox:
             return f"{', '.join(fixed)} cannot change while the rig runs (restart it); live: {live}"
         with self._lock:
             if "load.drive_torque" in changes:
-                self._torque = (float(changes["load.drive_torque"]), now)
+                self._replace_torque((float(changes["load.drive_torque"]), now, False))
             if "rig.real_time_factor" in changes:
                 self._rtf = float(changes["rig.real_time_factor"])
             profile = {k: changes[k] for k in PROFILE_PARAMETERS if k in changes}
@@ -127,10 +144,10 @@ class CommandInbox:
         self._log.info(f"parameters set: {applied}")
         return None
 
-    def counts(self) -> tuple[int, int]:
-        """(accepted, refused) torque commands so far."""
+    def counts(self) -> tuple[int, int, int]:
+        """(accepted, refused, superseded) torque commands so far."""
         with self._lock:
-            return self.accepted, self.dropped
+            return self.accepted, self.dropped, self.superseded
 
     def take(self) -> Inputs:
         """Everything that arrived since the last call, emptying the inbox."""
@@ -140,4 +157,5 @@ class CommandInbox:
             profile, self._profile = self._profile, None
         if torque is None:
             return Inputs(real_time_factor=rtf, profile=profile)
-        return Inputs(torque[0], torque[1], rtf, profile)
+        value, received, command = torque
+        return Inputs(value, received, command, real_time_factor=rtf, profile=profile)

@@ -3,7 +3,8 @@
 ``/diagnostics`` goes out about once per :data:`DIAGNOSTICS_PERIOD` of wall time with the
 figures of the window since the previous report (real-time factor achieved, kernel and CPU
 share, overruns) and the totals (:class:`RigStats`). It is WARN when the rig falls behind (lag
-over two ticks or an overrun in the window). Every :data:`STATUS_PERIOD` the node logs a status
+over two ticks or an overrun in the window), ERROR once the simulation has failed
+(:func:`failure_report`). Every :data:`STATUS_PERIOD` the node logs a status
 line: simulation time, real-time factor, lag and the state of the mesh.
 """
 
@@ -33,8 +34,9 @@ class RigStats:
     ticks: int = 0
     samples: int = 0  #: samples published
     overruns: int = 0  #: ticks whose work took longer than the tick period
-    commands_accepted: int = 0
-    commands_dropped: int = 0
+    commands_accepted: int = 0  #: torque commands accepted (applied, or waiting for a tick)
+    commands_dropped: int = 0  #: torque commands refused
+    commands_superseded: int = 0  #: torque commands replaced by a newer one before a tick applied them
     kernel_time: float = 0.0  #: s of wall time inside Simulator.advance
     steps: int = 0  #: integrator steps taken
     lag: float = 0.0  #: s (wall) the newest sample is behind its due time, at the last tick
@@ -91,6 +93,7 @@ class DiagnosticsWindow:
             "overruns_window": end.overruns - start.overruns,
             "dropped_commands": stats.commands_dropped,
             "accepted_commands": stats.commands_accepted,
+            "superseded_commands": stats.commands_superseded,
             "command_latency": stats.command_latency,
             "samples": stats.samples,
             "ticks": stats.ticks,
@@ -103,6 +106,11 @@ def report(values: dict[str, Any], tick_period: float) -> tuple[int, str]:
     if behind:
         return msgs.WARN, f"falling behind: lag {values['lag'] * 1e3:.1f} ms, {values['overruns_window']} overruns"
     return msgs.OK, "running in real time"
+
+
+def failure_report(error: Exception) -> tuple[int, str]:
+    """The level and message of ``/diagnostics`` once a tick's simulation failed with ``error``."""
+    return msgs.ERROR, f"simulation failed: {error}"
 
 
 def status_line(values: dict[str, Any], newest: np.ndarray | None) -> str:

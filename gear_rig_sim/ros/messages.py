@@ -70,9 +70,10 @@ OK, WARN, ERROR = 0, 1, 2
 class QosProfile:
     """The QoS of one topic, the same on both transports (rclpy and Cyclone DDS)."""
 
-    depth: int  #: keep-last history depth
+    depth: int  #: keep-last history depth (unused with ``keep_all``)
     reliable: bool = True  #: reliable (True) or best effort
     transient_local: bool = False  #: transient-local (True) or volatile durability
+    keep_all: bool = False  #: keep-all history (True) or keep-last ``depth``
 
 
 @dataclass(frozen=True)
@@ -91,6 +92,9 @@ _RELIABLE_10 = QosProfile(depth=10)
 
 #: The rig's topics by short key. ``~/signals`` keeps a deeper history (1 s of blocks at the
 #: default tick rate) so that a momentarily slow reliable subscriber loses nothing.
+#: ``~/torque_cmd`` is reliable keep-all: a flood of commands is held back by the middleware's
+#: flow control instead of being overwritten unseen in the rig's queue. History is no matched
+#: policy, so any reliable publisher matches (a default rclpy one: reliable, keep last 10).
 TOPICS: dict[str, TopicSpec] = {
     "signals": TopicSpec(
         "~/signals", "std_msgs/msg/Float64MultiArray", QosProfile(depth=100), "every tick (rig.tick_rate)",
@@ -128,7 +132,7 @@ TOPICS: dict[str, TopicSpec] = {
         "real-time factor achieved, lag, kernel cost per step, overruns, dropped commands",
     ),
     "torque_cmd": TopicSpec(
-        "~/torque_cmd", "std_msgs/msg/Float64", _RELIABLE_10, "in",
+        "~/torque_cmd", "std_msgs/msg/Float64", QosProfile(depth=1000, keep_all=True), "in",
         "pinion drive torque M, N m; non-finite or |M| > load.max_torque refused",
         incoming=True,
     ),

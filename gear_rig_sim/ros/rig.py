@@ -20,10 +20,19 @@ and ``/diagnostics`` says so (lag, overruns, WARN level).
 ``~/torque_cmd`` (std_msgs/Float64, N m) sets the pinion drive torque: an accepted command
 runs an extra tick at once (inputs are read at the start of a tick), so the block published
 right away, the samples not computed before its arrival, already feels it; non-finite values
-and values beyond ``load.max_torque`` are refused with a warning and counted as dropped. The
+and values beyond ``load.max_torque`` are refused with a warning and counted as dropped. Every
+command received is counted as accepted, refused or superseded
+(:class:`~gear_rig_sim.ros.commands.CommandInbox`); the subscription is reliable and keeps all
+history, so none is lost in the middleware under a flood. The
 kernel releases the GIL; on the ``rclpy`` side commands and parameter services are served by
 the executor's thread while the timers run on the main thread, on the ``dds`` side both run on
 the main thread. Refused commands are logged at most once a second, with their count.
+
+If the model fails in a tick (:class:`~gear_rig_sim.errors.SimulationError`: the integration
+diverged, e.g. a torque too large for the bearings), the rig publishes an ERROR ``/diagnostics``
+status with the error's text, logs one ERROR line and stops as it does on a signal (the blocks
+before the failure published, the sinks closed, the recording finalized); :meth:`Rig.run` then
+raises the error (exit status 1 from the command line).
 
 The rig talks like a ROS node: a start line (node, backend, rates, sinks), every applied
 parameter change, a status line every :data:`~gear_rig_sim.ros.diagnostics.STATUS_PERIOD` s of
@@ -47,14 +56,14 @@ import math
 import threading
 import time
 from collections.abc import Callable, Sequence
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, Protocol, cast, runtime_checkable
 
 import numpy as np
 
-from gear_rig_sim.errors import ConfigError, GearRigError
+from gear_rig_sim.errors import ConfigError, GearRigError, SimulationError
+from gear_rig_sim.model.channels import SampleBlock, samples_in
 from gear_rig_sim.model.params import Parameters
-from gear_rig_sim.model.channels import SampleBlock
-from gear_rig_sim.model.simulator import Simulator, samples_in
+from gear_rig_sim.model.simulator import Simulator
 from gear_rig_sim.ros import messages as msgs
 from gear_rig_sim.ros.commands import LIVE_PARAMETERS, CommandInbox
 from gear_rig_sim.ros.diagnostics import (
@@ -63,13 +72,20 @@ from gear_rig_sim.ros.diagnostics import (
     DiagnosticsWindow,
     RigStats,
     Snapshot,
+    failure_report,
     report,
     status_line,
 )
 from gear_rig_sim.ros.messages import TOPICS
 from gear_rig_sim.ros.pacing import Pacer
 from gear_rig_sim.ros.schedule import MessageSchedule, Outgoing, stamp_ns
-from gear_rig_sim.ros.transport.base import Publisher, Transport
+from gear_rig_sim.ros.transport.base import Logger, Publisher, Transport
+
+
+class _NodeLogger(Logger, Protocol):
+    """The node's logger with ERROR level (rclpy's and Python's loggers both have it)."""
+
+    def error(self, msg: str) -> Any: ...
 
 
 class Sink(Protocol):
@@ -129,7 +145,7 @@ class Rig:
         self._message_sinks = [sink for sink in self._sinks if isinstance(sink, MessageSink)]
         self._block_sinks = [sink for sink in self._sinks if not isinstance(sink, MessageSink)]
         self._schedule = MessageSchedule(params)
-        self._log = transport.logger
+        self._log = cast(_NodeLogger, transport.logger)
         self._period = params.sample_period
         self.pacer = Pacer(self._period, 1.0 / params.rig.tick_rate, params.rig.real_time_factor)
         self.pacer.anchor(0.0, self.sim.sample_index)
@@ -139,6 +155,7 @@ class Rig:
         self._tick_lock = threading.RLock()
         self._running = False  # between run()'s start and finish(): commands trigger ticks
         self._finished = False
+        self.failure: SimulationError | None = None  #: why the simulation stopped, if it failed
         self._last_status = -math.inf
         self._newest: np.ndarray | None = None  # the newest published sample (a column of the block)
         self._publishers: dict[str, Publisher] = {}
@@ -170,7 +187,12 @@ class Rig:
         self._running = True
 
     def run(self, duration: float | None = None) -> RigStats:
-        """Run until stopped (signal, :meth:`request_stop`) or ``duration`` simulated seconds."""
+        """Run until stopped (signal, :meth:`request_stop`) or ``duration`` simulated seconds.
+
+        Raises:
+            SimulationError: the model failed in a tick (the rig has stopped and closed its
+                sinks; ``/diagnostics`` said so at ERROR level).
+        """
         self.start(duration)
         self.transport.create_timer(self.pacer.tick_period, self.tick)
         self.transport.create_timer(DIAGNOSTICS_PERIOD, self.publish_diagnostics)
@@ -180,6 +202,8 @@ class Rig:
                 self.transport.spin()
         finally:
             self.finish()
+        if self.failure is not None:
+            raise self.failure
         return self.stats
 
     def _start_line(self) -> str:
@@ -210,7 +234,11 @@ class Rig:
         try:
             self.sim.set_torque(inputs.torque)
         except ConfigError as exc:
-            self.inbox.refuse(self.transport.now(), f"torque {inputs.torque!r} N m: {exc}")
+            reason = f"torque {inputs.torque!r} N m: {exc}"
+            if inputs.command:
+                self.inbox.refuse(self.transport.now(), reason, accepted=True)
+            else:
+                self._log.warning(f"load.drive_torque not applied: {reason}")
             return None
         return inputs.received
 
@@ -221,7 +249,7 @@ class Rig:
             self._tick(final)
 
     def _tick(self, final: bool) -> None:
-        if self._finished:
+        if self._finished or self.failure is not None:
             return
         start = self.transport.now()
         received = self._apply_inputs()
@@ -231,7 +259,11 @@ class Rig:
             first = self.sim.sample_index
             torque = self.sim.torque
             k0 = time.perf_counter()
-            block = self.sim.advance(n)
+            try:
+                block = self.sim.advance(n)
+            except SimulationError as exc:
+                self._fail(exc)
+                return
             kernel = time.perf_counter() - k0
             self._publish_block(block, first, torque)
             st.kernel_time += kernel
@@ -247,6 +279,13 @@ class Rig:
         self._window.note_lag(st.lag)
         if self.pacer.done(self.sim.sample_index) and not final:
             self.request_stop()
+
+    def _fail(self, error: SimulationError) -> None:
+        """The model failed: say so on ``/diagnostics`` (ERROR) and in the log, then stop."""
+        self.failure = error
+        self._log.error(f"simulation failed: {error}; the rig stops")
+        self._publish_diagnostics()
+        self.request_stop()
 
     def _publish(self, outgoing: Sequence[Outgoing]) -> None:
         """Publish, then hand the same messages (serialized once) to the recording sinks."""
@@ -265,7 +304,7 @@ class Rig:
     def diagnostic_values(self) -> dict[str, Any]:
         """The figures ``/diagnostics`` reports (window: since the previous report)."""
         st = self.stats
-        st.commands_accepted, st.commands_dropped = self.inbox.counts()
+        st.commands_accepted, st.commands_dropped, st.commands_superseded = self.inbox.counts()
         end = Snapshot.take(self.transport.now(), self.sim.sample_index, st)
         values = self._window.close(end, st, self._period)
         pacer = self.pacer
@@ -292,10 +331,14 @@ class Rig:
         values = self.diagnostic_values()
         now = self.transport.now()
         self.inbox.refusals.flush(now)
-        if now - self._last_status >= STATUS_PERIOD - 0.5 * DIAGNOSTICS_PERIOD and self._running:
+        due = now - self._last_status >= STATUS_PERIOD - 0.5 * DIAGNOSTICS_PERIOD
+        if due and self._running and self.failure is None:
             self._last_status = now
             self._log.info(status_line(values, self._newest))
-        level, message = report(values, self.pacer.tick_period)
+        if self.failure is not None:
+            level, message = failure_report(self.failure)
+        else:
+            level, message = report(values, self.pacer.tick_period)
         t = max(self.sim.time - self._period, 0.0)
         self._publish([Outgoing("diagnostics", msgs.diagnostics_msg(t, level, message, values), stamp_ns(t))])
 
@@ -313,7 +356,8 @@ class Rig:
             self._log.warning(f"last block not published: {exc}")
         finally:
             self._finished = True
-            self.stats.commands_accepted, self.stats.commands_dropped = self.inbox.counts()
+            st = self.stats
+            st.commands_accepted, st.commands_dropped, st.commands_superseded = self.inbox.counts()
             for sink in self._sinks:
                 try:
                     sink.close()
@@ -322,8 +366,9 @@ class Rig:
             self.transport.shutdown()
         self._log.info(
             f"rig stopped at t = {self.sim.time:.6f} s after {self.stats.samples} samples, "
-            f"{self.stats.overruns} overruns, {self.inbox.accepted} commands accepted, "
-            f"{self.inbox.dropped} refused"
+            f"{self.stats.overruns} overruns, {self.stats.commands_accepted} commands accepted, "
+            f"{self.stats.commands_dropped} refused, {self.stats.commands_superseded} superseded"
+            + (" (simulation failed)" if self.failure is not None else "")
         )
 
 

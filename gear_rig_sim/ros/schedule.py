@@ -23,8 +23,8 @@ from typing import Any
 
 import numpy as np
 
-from gear_rig_sim.model.params import Parameters
 from gear_rig_sim.model.channels import INDEX
+from gear_rig_sim.model.params import Parameters
 from gear_rig_sim.ros import messages as msgs
 
 

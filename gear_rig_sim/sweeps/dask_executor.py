@@ -84,6 +84,11 @@ class DaskExecutor:
         self._token = uuid.uuid4().hex[:8]
         self._running: dict[str, tuple[Future, RunSpec, int, str]] = {}
 
+    @property
+    def in_process(self) -> bool:
+        """Whether the workers are threads of this process (a ``LocalCluster`` without processes)."""
+        return self.scheduler is None and not self.processes
+
     def __enter__(self) -> DaskExecutor:
         try:
             if self.scheduler:

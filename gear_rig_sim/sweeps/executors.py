@@ -10,14 +10,26 @@ progress bar stay with :func:`gear_rig_sim.sweeps.sweep.run_sweep`, the only wri
   dask.distributed cluster (needs the ``dask`` extra).
 
 Every worker warms up once (:func:`gear_rig_sim.sweeps.runs.warm_up`: numba kernels, serializers)
-before its first run.
+before its first run. An executor whose workers run inside the sweep's own process (threads)
+says so with ``in_process = True``; only those may write to a per-process URL (``memory://``).
+
+Workers of ``local`` die with their sweep process, however it ends (SIGKILL included):
+:func:`die_with_parent` sets Linux's parent-death signal and starts a thread that watches the
+parent pid (the portable fallback). dask.distributed's worker processes do the same by
+themselves (their nanny's pipe closes).
 """
 
 from __future__ import annotations
 
+import ctypes
 import importlib
+import importlib.util
 import multiprocessing
+import os
 import signal
+import sys
+import threading
+import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -46,8 +58,39 @@ class Executor(Protocol):
         ...
 
 
-def _pool_init() -> None:
-    """Pool workers leave SIGINT to the parent (which stops the sweep) and warm up once."""
+#: Linux prctl option: the signal a process gets when its parent dies.
+PR_SET_PDEATHSIG = 1
+
+#: How often a worker's watchdog checks that its sweep process still runs, s.
+WATCH_PERIOD = 0.5
+
+
+def _watch_parent(parent: int, period: float) -> None:
+    while True:
+        time.sleep(period)
+        if os.getppid() != parent:
+            os._exit(1)  # the sweep process is gone: nobody will read this run's row
+
+
+def die_with_parent(parent: int, period: float = WATCH_PERIOD) -> None:
+    """End this process when process ``parent`` (the sweep) dies: SIGKILL from the kernel on
+    Linux (``PR_SET_PDEATHSIG``), and a daemon thread that checks the parent pid every
+    ``period`` s everywhere."""
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)  # this process: libc among its libraries
+            libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        except (OSError, AttributeError):
+            pass  # the watchdog below still ends this process
+    if os.getppid() != parent:  # the parent died before the signal was armed
+        os._exit(1)
+    threading.Thread(target=_watch_parent, args=(parent, period), name="parent-watch", daemon=True).start()
+
+
+def _pool_init(parent: int) -> None:
+    """Pool workers die with the sweep process, leave SIGINT to it (it stops the sweep) and warm
+    up once."""
+    die_with_parent(parent)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     warm_up()
 
@@ -69,6 +112,7 @@ class LocalExecutor:
     """
 
     name = "local"
+    in_process = False
 
     def __init__(self, workers: int = 1, retries: int = 2) -> None:
         if workers < 1:
@@ -79,7 +123,9 @@ class LocalExecutor:
 
     def _start(self) -> ProcessPoolExecutor:
         context = multiprocessing.get_context("spawn")
-        return ProcessPoolExecutor(self.workers, mp_context=context, initializer=_pool_init)
+        return ProcessPoolExecutor(
+            self.workers, mp_context=context, initializer=_pool_init, initargs=(os.getpid(),)
+        )
 
     def __enter__(self) -> LocalExecutor:
         self._pool = self._start()
@@ -109,8 +155,11 @@ class LocalExecutor:
             lost: list[tuple[RunSpec, int]] = []
             for future in done:
                 spec, attempt = pending.pop(future)
-                if isinstance(future.exception(), BrokenProcessPool):
+                error = future.exception()
+                if isinstance(error, BrokenProcessPool):
                     lost.append((spec, attempt))
+                elif error is not None:  # outside the run itself (e.g. pickling)
+                    yield manifest_row(spec, FAILED, f"task error {type(error).__name__}: {error}")
                 else:
                     yield _noted(future.result(), attempt)
             if not lost:
@@ -149,6 +198,27 @@ EXECUTORS: dict[str, Callable[[int, str | None, int], Executor]] = {
 }
 
 
+def check_executor(executor: str | Executor, scheduler: str | None = None, retries: int = 2) -> None:
+    """Check an executor choice without starting anything (see :func:`make_executor`)."""
+    if not isinstance(executor, str):
+        return
+    if executor not in EXECUTORS:
+        raise ConfigError("--executor", f"unknown executor {executor!r}; valid: {', '.join(EXECUTORS)}")
+    if scheduler and executor != "dask":
+        raise ConfigError("--scheduler", "a scheduler address needs --executor dask")
+    if retries < 0:
+        raise ConfigError("retries", f"must be 0 or more (got {retries})")
+    if executor == "dask" and importlib.util.find_spec("distributed") is None:
+        raise ConfigError(
+            "--executor dask", "needs dask.distributed; install it with pip install 'gear_rig_sim[dask]'"
+        )
+
+
+def shares_process(executor: str | Executor) -> bool:
+    """Whether the executor's workers run inside this process (executors by name never do)."""
+    return not isinstance(executor, str) and bool(getattr(executor, "in_process", False))
+
+
 def make_executor(
     executor: str | Executor, *, workers: int = 1, scheduler: str | None = None, retries: int = 2
 ) -> Executor:
@@ -160,13 +230,16 @@ def make_executor(
     """
     if not isinstance(executor, str):
         return executor
-    if executor not in EXECUTORS:
-        raise ConfigError("--executor", f"unknown executor {executor!r}; valid: {', '.join(EXECUTORS)}")
-    if scheduler and executor != "dask":
-        raise ConfigError("--scheduler", "a scheduler address needs --executor dask")
-    if retries < 0:
-        raise ConfigError("retries", f"must be 0 or more (got {retries})")
+    check_executor(executor, scheduler, retries)
     return EXECUTORS[executor](workers, scheduler, retries)
 
 
-__all__ = ["EXECUTORS", "Executor", "LocalExecutor", "make_executor"]
+__all__ = [
+    "EXECUTORS",
+    "Executor",
+    "LocalExecutor",
+    "check_executor",
+    "die_with_parent",
+    "make_executor",
+    "shares_process",
+]

@@ -50,7 +50,6 @@ class RunSpec:
         return f"{self.name}.mcap"
 
 
-
 def manifest_row(spec: RunSpec, status: str, message: str = "", samples: int = 0, wall: float = 0.0) -> dict[str, Any]:
     """The manifest row of a run (see :data:`COLUMNS`)."""
     return {
@@ -81,6 +80,9 @@ def run_one(spec: RunSpec, out_dir: str | Path) -> dict[str, Any]:
         params = load_params(spec.base, spec.overrides)
     except ConfigError as exc:
         return manifest_row(spec, FAILED, f"bad parameter or override: {exc}", wall=time.perf_counter() - started)
+    except Exception as exc:  # noqa: BLE001 - a base file that changed since the sweep checked it
+        why = f"unreadable parameters ({type(exc).__name__}: {exc})"
+        return manifest_row(spec, FAILED, why, wall=time.perf_counter() - started)
     try:
         result = record_simulation(
             params,
@@ -131,7 +133,6 @@ def warm_up() -> float:
     with tempfile.TemporaryDirectory(prefix="gear_rig_sim-warm-") as scratch:
         record_simulation(load_params(None, {}), Path(scratch) / "warm.mcap", 1e-3, catch_signals=False)
     return time.perf_counter() - started
-
 
 
 __all__ = [

@@ -12,18 +12,31 @@ name (``.<file>.<token>.part``) and then moves it to its final name. For a folde
 writes ``.<file>.<pid>.part`` in place and renames it (:mod:`gear_rig_sim.recording.recorder`). Either
 way a final name only ever holds a complete file, and :meth:`Location.remove_partials` clears
 what a killed writer left. fsspec is imported only for URLs.
+
+Storage options (credentials, ``endpoint_url`` of an S3-compatible server, …) travel with the
+location to the workers (:func:`parse_storage_options` reads them from ``KEY=VALUE`` words); they
+are never printed. ``memory://`` is per process (:data:`PROCESS_LOCAL_SCHEMES`): only workers
+inside the sweep's own process can share it.
 """
 
 from __future__ import annotations
 
 import os
 import uuid
-from dataclasses import dataclass
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import yaml
+
+from gear_rig_sim.errors import ConfigError
+
 #: What a writer leaves while a file is incomplete (the recorder's and :meth:`Location.publish`'s).
 PARTIAL_GLOB = ".*.mcap.*.part"
+
+#: URL schemes whose files live inside one process: worker processes cannot share them.
+PROCESS_LOCAL_SCHEMES = frozenset({"memory"})
 
 
 def is_url(target: str | Path) -> bool:
@@ -31,23 +44,68 @@ def is_url(target: str | Path) -> bool:
     return isinstance(target, str) and "://" in target
 
 
+def parse_storage_options(items: Iterable[str]) -> dict[str, Any]:
+    """``KEY=VALUE`` words to fsspec storage options: VALUE read as a YAML scalar (``true``,
+    ``3``; anything else stays text), dotted keys nested (``client_kwargs.region_name=eu``).
+
+    Raises:
+        ConfigError: a word without ``=`` or with an empty key.
+    """
+    options: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        parts = key.strip().split(".")
+        if not sep or not all(part.strip() for part in parts):
+            raise ConfigError("--storage-option", f"{item!r} must look like KEY=VALUE (e.g. endpoint_url=http://...)")
+        try:
+            value: Any = yaml.safe_load(text) if text.strip() else text
+        except yaml.YAMLError:
+            value = text
+        if not isinstance(value, (str, int, float, bool)) and value is not None:
+            value = text
+        node = options
+        for part in parts[:-1]:
+            child = node.setdefault(part.strip(), {})
+            if not isinstance(child, dict):
+                raise ConfigError("--storage-option", f"{key.strip()}: {part.strip()} is given a value already")
+            node = child
+        node[parts[-1].strip()] = value
+    return options
+
+
 @dataclass(frozen=True)
 class Location:
-    """A sweep's output folder (plain path) or fsspec URL; cheap to pickle (workers get it)."""
+    """A sweep's output folder (plain path) or fsspec URL; cheap to pickle (workers get it, with
+    its storage options, which never appear in its repr)."""
 
     target: str
+    options: Mapping[str, Any] = field(default_factory=dict, compare=False, hash=False, repr=False)
 
     @classmethod
-    def of(cls, target: str | Path | Location) -> Location:
-        """The location for a path, a URL or a location."""
+    def of(cls, target: str | Path | Location, options: Mapping[str, Any] | None = None) -> Location:
+        """The location for a path, a URL or a location (``options``: fsspec storage options)."""
         if isinstance(target, Location):
-            return target
-        return cls(str(target) if is_url(target) else str(Path(target)))
+            return target if not options else cls(target.target, dict(options))
+        return cls(str(target) if is_url(target) else str(Path(target)), dict(options or {}))
 
     @property
     def is_url(self) -> bool:
         """Whether the files go through fsspec."""
         return is_url(self.target)
+
+    @property
+    def scheme(self) -> str:
+        """The URL's scheme in lower case (``s3``, ``memory``); empty for a plain path."""
+        return self.target.split("://", 1)[0].lower() if self.is_url else ""
+
+    @property
+    def local_folder(self) -> Path | None:
+        """The folder on this machine: a plain path's, or a ``file://`` URL's; None otherwise."""
+        if not self.is_url:
+            return Path(self.target)
+        if self.scheme in ("file", "local"):
+            return Path(self._fs()[1] or "/")
+        return None
 
     @property
     def folder(self) -> Path:
@@ -60,8 +118,10 @@ class Location:
         """(fsspec filesystem, root path inside it); fsspec caches the filesystem instances."""
         from fsspec.core import url_to_fs
 
-        fs, root = url_to_fs(self.target)
-        return fs, str(root).rstrip("/")
+        fs, root = url_to_fs(self.target, **self.options)
+        root = str(root).rstrip("/")
+        fs.invalidate_cache(root)  # workers write here: never trust an old listing
+        return fs, root
 
     def url(self, name: str) -> str:
         """The full path or URL of ``name`` inside the location."""
@@ -90,6 +150,11 @@ class Location:
                 fs.rm(f"{root}/{name}")
         else:
             (self.folder / name).unlink(missing_ok=True)
+
+    def fetch(self, name: str, local_file: Path) -> None:
+        """Copy ``name`` (of a URL location) to the local file ``local_file``."""
+        fs, root = self._fs()
+        fs.get_file(f"{root}/{name}", str(local_file))
 
     def read_text(self, name: str) -> str | None:
         """The text of ``name``, or None if it is missing or unreadable."""
@@ -141,4 +206,4 @@ class Location:
             raise
 
 
-__all__ = ["PARTIAL_GLOB", "Location", "is_url"]
+__all__ = ["PARTIAL_GLOB", "PROCESS_LOCAL_SCHEMES", "Location", "is_url", "parse_storage_options"]

@@ -17,13 +17,23 @@ to every run, and the runs: a list (each with a name, labels and overrides) and/
     grid:                         # optional
       load.drive_torque: [20.0, 45.0]
 
+Everything is checked before a run starts (:func:`load_scenario`): the scenario file and the
+base parameter file must be small UTF-8 YAML files of bounded nesting, the base file must be a
+parameter file with known names; a problem is one :class:`~gear_rig_sim.errors.ConfigError`
+naming the file. Grid runs are named ``<run>_<key>-<value>``: signs and dots kept, other
+characters as ``_``, and values that would still spell alike told apart by a digest, so names
+stay file-safe and unique (also ignoring case).
+
 :func:`run_sweep` records each run to ``DIR/<name>.mcap`` (see :mod:`gear_rig_sim.recording.recorder`)
 in worker processes (one per core by default) and keeps ``DIR/manifest.json`` and
 ``DIR/manifest.csv`` (one row per run: file, labels, overrides, duration, status, message,
 samples, wall time), rewritten atomically after every run. A run is written under a temporary
-name and renamed when complete, so a final name always holds a complete file; restarting a
-sweep skips the runs whose file exists (and whose spec is unchanged) and removes stale
-temporary files. A run whose overrides are invalid fails alone, with the reason in the manifest.
+name and renamed when complete, so a final name always holds a complete file. A sweep holds a
+lock on its output (:mod:`gear_rig_sim.sweeps.lock`) from before it touches a file, so a second
+sweep there is refused. Restarting a sweep removes stale temporary files and skips the runs whose
+file exists (and whose spec is unchanged) once the file is verified: it must read back as a
+complete recording with the manifest's sample count; a damaged file runs again, with a note.
+A run whose overrides are invalid fails alone, with the reason in the manifest.
 
 Where the runs execute is an executor (:mod:`gear_rig_sim.sweeps.executors`): ``local`` (the process
 pool above, the default) or ``dask`` (one task per run on a dask.distributed cluster,
@@ -33,31 +43,50 @@ pool above, the default) or ``dask`` (one task per run on a dask.distributed clu
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import hashlib
 import io
 import itertools
 import json
+import math
 import os
 import re
 import sys
-from collections.abc import Mapping
+import tempfile
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
 import yaml
 
-from gear_rig_sim.errors import ConfigError
+from gear_rig_sim.errors import ConfigError, DatasetError
 from gear_rig_sim.interrupts import interrupt, stop_on_signals
+from gear_rig_sim.model.params import MAX_YAML_DEPTH, Yaml12Loader, YamlTooDeep
 from gear_rig_sim.progress import ProgressBar
-from gear_rig_sim.sweeps.executors import Executor, make_executor
-from gear_rig_sim.sweeps.runs import COLUMNS, DONE, FAILED, INTERRUPTED, PENDING, RunSpec, manifest_row
-from gear_rig_sim.sweeps.storage import Location
+from gear_rig_sim.sweeps.executors import Executor, check_executor, make_executor, shares_process
+from gear_rig_sim.sweeps.lock import OutputLock
+from gear_rig_sim.sweeps.runs import COLUMNS, DONE, FAILED, INTERRUPTED, PENDING, Row, RunSpec, manifest_row
+from gear_rig_sim.sweeps.storage import PROCESS_LOCAL_SCHEMES, Location
 
 MANIFEST_JSON = "manifest.json"
 MANIFEST_CSV = "manifest.csv"
 
-_NAME = re.compile(r"^[A-Za-z0-9_.+-]+$")
+#: Deepest nesting of a scenario or base parameter file (the parameter files' bound).
+MAX_DEPTH = MAX_YAML_DEPTH
+#: Most YAML values in one file (an alias counts each time it is used).
+MAX_NODES = 100_000
+#: Largest scenario file and base parameter file, bytes.
+MAX_SCENARIO_BYTES = 16 * 2**20
+MAX_BASE_BYTES = 2**20
+#: Most runs in one scenario.
+MAX_RUNS = 100_000
+#: Longest run name, characters (its file name stays within the common 255-byte limit).
+MAX_NAME = 200
+
+_NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.+-]*$")
+_UNSAFE = re.compile(r"[^A-Za-z0-9_.+-]+")
 _SCENARIO_KEYS = {"name", "description", "base", "duration", "set", "labels", "runs", "grid"}
 _RUN_KEYS = {"name", "labels", "set"}
 
@@ -79,6 +108,7 @@ class SweepResult:
     out_dir: Path | str  #: the output folder, or its fsspec URL
     rows: list[dict[str, Any]] = field(default_factory=list)
     skipped: int = 0  #: runs already done before this call
+    notes: list[str] = field(default_factory=list)  #: what the sweep said besides its progress
 
     def count(self, status: str) -> int:
         """Runs with that status."""
@@ -98,24 +128,107 @@ def _mapping(value: Any, where: str) -> dict[str, Any]:
     return {str(k): v for k, v in value.items()}
 
 
-def _slug(value: Any) -> str:
-    text = re.sub(r"[^A-Za-z0-9_.+-]+", "-", str(value)).strip("-")
-    return text or "x"
+def _check_tree(tree: Any, key: str, subject: str, params: bool) -> None:
+    """Bounded nesting and size; in a parameter file every ``ros__parameters`` is a mapping."""
+    stack: list[tuple[Any, int]] = [(tree, 0)]
+    nodes = 0
+    while stack:
+        node, depth = stack.pop()
+        nodes += 1
+        if nodes > MAX_NODES:
+            raise ConfigError(key, f"{subject} holds too many values (more than {MAX_NODES}, aliases counted each use)")
+        if depth > MAX_DEPTH:
+            raise ConfigError(key, f"{subject} is nested too deeply (more than {MAX_DEPTH} levels)")
+        if isinstance(node, Mapping):
+            if params and "ros__parameters" in node and not isinstance(node["ros__parameters"], Mapping):
+                value = node["ros__parameters"]
+                got = "null" if value is None else f"a {type(value).__name__}"
+                raise ConfigError(key, f"{subject}: ros__parameters must be a mapping of names to values (got {got})")
+            stack.extend((child, depth + 1) for child in node.values())
+        elif isinstance(node, list):
+            stack.extend((child, depth + 1) for child in node)
+
+
+def _yaml_file(path: Path, key: str, subject: str, limit: int, params: bool = False) -> Any:
+    """The YAML tree of a small UTF-8 file; any other file is a ConfigError (``key``: problem)."""
+    try:
+        if path.is_dir():
+            raise ConfigError(key, f"{subject} is a folder, not a file")
+        if not path.exists():
+            raise ConfigError(key, f"{subject} does not exist")
+        if not path.is_file():
+            raise ConfigError(key, f"{subject} is not a regular file")
+        size = path.stat().st_size
+        if size > limit:
+            raise ConfigError(key, f"{subject} is too large ({size} bytes; at most {limit})")
+        data = path.read_bytes()
+    except OSError as exc:
+        raise ConfigError(key, f"cannot read {subject} ({exc.strerror or exc})") from None
+    except ValueError as exc:  # a NUL byte in the name
+        raise ConfigError(key, f"{subject}: not a usable file name ({exc})") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(key, f"{subject} is not UTF-8 text (invalid byte at offset {exc.start})") from None
+    try:
+        tree = yaml.load(text, Loader=Yaml12Loader)
+    except (YamlTooDeep, RecursionError):
+        raise ConfigError(key, f"{subject} is nested too deeply (more than {MAX_DEPTH} levels)") from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(key, f"{subject} is not valid YAML ({' '.join(str(exc).split())})") from None
+    _check_tree(tree, key, subject, params)
+    return tree
+
+
+def _check_base(base: Path, key: str) -> None:
+    """The base parameter file must read as parameters with known names (values are checked per
+    run, with the run's overrides)."""
+    from gear_rig_sim.model.params import check_names, read_yaml
+
+    subject = f"the base parameter file {base}"
+    tree = _yaml_file(base, key, subject, MAX_BASE_BYTES, params=True)
+    if tree is not None and not isinstance(tree, Mapping):
+        raise ConfigError(key, f"{subject} must hold a mapping of names to values")
+    try:
+        check_names(read_yaml(base), f"in {base}")
+    except ConfigError as exc:
+        raise ConfigError(key, str(exc)) from None
+    except Exception as exc:  # noqa: BLE001 - the reader's own failures, said in one line
+        raise ConfigError(key, f"{subject} is not a parameter file ({type(exc).__name__}: {exc})") from None
+
+
+def _digest(text: str, size: int) -> str:
+    return hashlib.sha256(text.encode()).hexdigest()[:size]
+
+
+def _identity(value: Any) -> str:
+    return f"{type(value).__name__}:{json.dumps(value, sort_keys=True, default=repr)}"
+
+
+def _slugs(values: list[Any]) -> list[str]:
+    """File-safe spellings of one grid key's values: letters, digits and ``_.+-`` kept (so
+    ``-5`` and ``5`` differ), other characters as ``_``; distinct values that still spell alike
+    (ignoring case) get a digest each."""
+    plain = [_UNSAFE.sub("_", str(value)) or "_" for value in values]
+    spelled: dict[str, set[str]] = {}
+    for value, slug in zip(values, plain):
+        spelled.setdefault(slug.casefold(), set()).add(_identity(value))
+    return [
+        slug if len(spelled[slug.casefold()]) == 1 else f"{slug}.{_digest(_identity(value), 6)}"
+        for value, slug in zip(values, plain)
+    ]
 
 
 def load_scenario(path: str | Path) -> Scenario:
-    """Read and check a scenario file (names, shape); the overrides are checked per run.
+    """Read and check a scenario file and its base parameter file; the overrides are checked
+    per run.
 
     Raises:
-        ConfigError: the file is missing, not YAML, or malformed (the message names the key).
+        ConfigError: either file is missing, a folder, not UTF-8, not YAML, too large or too
+            deeply nested, or malformed (the message names the file and the key).
     """
     path = Path(path)
-    try:
-        tree = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ConfigError(str(path), f"cannot read the scenario file ({exc.strerror})") from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(str(path), f"not valid YAML ({exc})") from None
+    tree = _yaml_file(path, str(path), "the scenario file", MAX_SCENARIO_BYTES)
     if not isinstance(tree, Mapping):
         raise ConfigError(str(path), "a scenario file must hold a mapping")
     unknown = set(map(str, tree)) - _SCENARIO_KEYS
@@ -124,15 +237,25 @@ def load_scenario(path: str | Path) -> Scenario:
         raise ConfigError(f"{path}: {sorted(unknown)[0]}", f"unknown scenario key; valid: {valid}")
     name = str(tree.get("name") or path.stem)
     base_text = tree.get("base")
-    base = str((path.parent / str(base_text)).resolve()) if base_text else None
-    if base is not None and not Path(base).is_file():
-        raise ConfigError(f"{path}: base", f"the base parameter file {base} does not exist")
+    base: str | None = None
+    if base_text:
+        if not isinstance(base_text, str):
+            raise ConfigError(f"{path}: base", f"must be the name of a parameter file (got {base_text!r})")
+        try:
+            base_path = (path.parent / base_text).resolve()
+        except (OSError, RuntimeError, ValueError) as exc:
+            raise ConfigError(f"{path}: base", f"{base_text!r} is not a usable file name ({exc})") from None
+        _check_base(base_path, f"{path}: base")
+        base = str(base_path)
+    raw_duration = tree.get("duration", 0.1)
     try:
-        duration = float(tree.get("duration", 0.1))
+        if isinstance(raw_duration, bool):
+            raise TypeError
+        duration = float(raw_duration)
     except (TypeError, ValueError):
-        raise ConfigError(f"{path}: duration", f"must be a number of seconds (got {tree.get('duration')!r})") from None
-    if not duration > 0.0:
-        raise ConfigError(f"{path}: duration", f"must be positive (got {duration})")
+        raise ConfigError(f"{path}: duration", f"must be a number of seconds (got {raw_duration!r})") from None
+    if not (math.isfinite(duration) and duration > 0.0):
+        raise ConfigError(f"{path}: duration", f"must be a positive, finite number of seconds (got {duration})")
     common = _mapping(tree.get("set"), f"{path}: set")
     common_labels = _mapping(tree.get("labels"), f"{path}: labels")
     listed = tree.get("runs") or [{"name": name}]
@@ -142,7 +265,15 @@ def load_scenario(path: str | Path) -> Scenario:
     for key, values in grid.items():
         if not isinstance(values, list) or not values:
             raise ConfigError(f"{path}: grid.{key}", "must be a non-empty list of values")
-    points = [dict(zip(grid, combo)) for combo in itertools.product(*grid.values())]
+    total = len(listed) * math.prod(len(values) for values in grid.values())
+    if total > MAX_RUNS:
+        raise ConfigError(f"{path}: grid", f"makes {total} runs (at most {MAX_RUNS})")
+    slugs = {key: _slugs(values) for key, values in grid.items()}
+    keys = {key: _UNSAFE.sub("_", key.rsplit(".", 1)[-1]) or "_" for key in grid}
+    points: list[tuple[dict[str, Any], str]] = []
+    for index in itertools.product(*(range(len(values)) for values in grid.values())):
+        point = {key: grid[key][j] for key, j in zip(grid, index)}
+        points.append((point, "_".join(f"{keys[key]}-{slugs[key][j]}" for key, j in zip(grid, index))))
     runs: list[RunSpec] = []
     for i, entry in enumerate(listed):
         if not isinstance(entry, Mapping):
@@ -151,20 +282,32 @@ def load_scenario(path: str | Path) -> Scenario:
         if extra:
             raise ConfigError(f"{path}: runs[{i}].{sorted(extra)[0]}", "unknown run key; valid: name, labels, set")
         run_name = str(entry.get("name") or f"run{i:03d}")
-        for point in points:
-            full = run_name
-            if point:
-                full += "_" + "_".join(f"{k.rsplit('.', 1)[-1]}-{_slug(v)}" for k, v in point.items())
-            if not _NAME.match(full):
-                raise ConfigError(f"{path}: runs[{i}].name", f"{full!r} may only hold letters, digits and _.+-")
-            overrides = {**common, **_mapping(entry.get("set"), f"{path}: runs[{i}].set"), **point}
-            labels = {**common_labels, **_mapping(entry.get("labels"), f"{path}: runs[{i}].labels")}
-            labels.update({k: v for k, v in point.items()})
-            runs.append(RunSpec(full, overrides, {k: str(v) for k, v in labels.items()}, duration, base))
-    names = [r.name for r in runs]
-    duplicates = sorted({n for n in names if names.count(n) > 1})
-    if duplicates:
-        raise ConfigError(f"{path}: runs", f"run names must be unique (repeated: {', '.join(duplicates)})")
+        if not _NAME.match(run_name) or len(run_name) > MAX_NAME:
+            raise ConfigError(
+                f"{path}: runs[{i}].name",
+                f"{run_name!r} may only hold letters, digits and _.+- (not first: . or -), at most {MAX_NAME}",
+            )
+        run_set = _mapping(entry.get("set"), f"{path}: runs[{i}].set")
+        run_labels = _mapping(entry.get("labels"), f"{path}: runs[{i}].labels")
+        for point, suffix in points:
+            full = f"{run_name}_{suffix}" if suffix else run_name
+            if len(full) > MAX_NAME:
+                full = f"{full[: MAX_NAME - 9]}.{_digest(full, 8)}"
+            labels = {**common_labels, **run_labels, **point}
+            runs.append(
+                RunSpec(full, {**common, **run_set, **point}, {k: str(v) for k, v in labels.items()}, duration, base)
+            )
+    seen: dict[str, str] = {}
+    repeated: set[str] = set()
+    for run in runs:
+        folded = run.name.casefold()
+        if folded in seen:
+            repeated.update((seen[folded], run.name))
+        seen.setdefault(folded, run.name)
+    if repeated:
+        raise ConfigError(
+            f"{path}: runs", f"run names must be unique, also ignoring case (repeated: {', '.join(sorted(repeated))})"
+        )
     return Scenario(name, str(tree.get("description") or ""), path, tuple(runs))
 
 
@@ -191,9 +334,129 @@ def read_manifest(out: str | Path | Location) -> list[dict[str, Any]]:
     text = Location.of(out).read_text(MANIFEST_JSON)
     try:
         rows = json.loads(text) if text is not None else []
-    except ValueError:
+    except (ValueError, RecursionError):
         return []
-    return [r for r in rows if isinstance(r, dict) and "name" in r] if isinstance(rows, list) else []
+    return [r for r in rows if isinstance(r, dict) and isinstance(r.get("name"), str)] if isinstance(rows, list) else []
+
+
+def _number(value: Any) -> float:
+    """A manifest figure as a number (0 for anything else)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        return 0.0
+    return float(value)
+
+
+def _expected_samples(spec: RunSpec) -> int | str:
+    """How many samples the run records, or why its parameters do not load."""
+    from gear_rig_sim.model.channels import samples_in
+    from gear_rig_sim.model.params import load_params
+
+    try:
+        return samples_in(spec.duration, load_params(spec.base, spec.overrides).sample_period)
+    except Exception as exc:  # noqa: BLE001 - whatever stops the parameters stops the run too
+        return f"its parameters do not load ({exc})"
+
+
+def _read_recording(path: Path) -> tuple[int, dict[str, str], str]:
+    """(samples, metadata info, problem) of a recording read back in full; problem "" if sound."""
+    from gear_rig_sim.recording import dataset
+
+    try:
+        ds = dataset.load(path, lazy=True)
+        count = sum(len(next(iter(block.values()))) for block in ds.iter_blocks(1 << 20))
+    except DatasetError as exc:
+        text = str(exc)
+        return 0, {}, text.removeprefix(f"{path}: ")
+    except Exception as exc:  # noqa: BLE001 - a damaged file fails in many ways
+        return 0, {}, f"unreadable ({type(exc).__name__}: {exc})"
+    return count, ds.info, ""
+
+
+def _inspect(out: Location, name: str) -> tuple[int, dict[str, str], str]:
+    """:func:`_read_recording` of ``name`` in the output (a URL's file is downloaded first)."""
+    folder = out.local_folder
+    if folder is not None:
+        return _read_recording(folder / name)
+    with tempfile.TemporaryDirectory(prefix="gear_rig_sim-check-") as scratch:
+        local = Path(scratch) / name
+        try:
+            out.fetch(name, local)
+        except Exception as exc:  # noqa: BLE001 - fsspec backends raise many kinds
+            return 0, {}, f"cannot download it ({type(exc).__name__}: {exc})"
+        return _read_recording(local)
+
+
+def _resumed(out: Location, spec: RunSpec, old: Row | None) -> tuple[Row | None, str]:
+    """The row of a run whose final file is there and sound, or (None, what is wrong with it).
+
+    The file must read back complete, with the sample count of its manifest row (or, without
+    a row, the count its parameters give, and the overrides of its spec)."""
+    done = old is not None and old.get("status") == DONE and _number(old.get("samples")) > 0
+    expected = int(_number(old.get("samples"))) if done and old is not None else _expected_samples(spec)
+    if isinstance(expected, str):
+        return None, expected
+    count, info, problem = _inspect(out, spec.file)
+    if problem:
+        return None, problem
+    if count != expected:
+        return None, f"it holds {count} samples, not {expected}"
+    if old is None:
+        recorded = info.get("gear_rig_sim.overrides", "")
+        wanted = json.loads(json.dumps(spec.overrides, default=str))
+        with contextlib.suppress(ValueError):
+            recorded = json.loads(recorded)
+        if recorded != wanted:
+            return None, "it was recorded with other overrides"
+    message = str(old.get("message") or "") if done and old is not None else "complete file found on resume"
+    wall = _number(old.get("wall_time")) if done and old is not None else 0.0
+    return manifest_row(spec, DONE, message, count, wall), ""
+
+
+def _with_note(row: Row, note: str) -> Row:
+    return {**row, "message": f"{note}; {row['message']}" if row["message"] else note}
+
+
+def _output(out_dir: str | Path, storage_options: Mapping[str, Any] | None, executor: str | Executor) -> Location:
+    """The output location, checked against the executor, and created."""
+    out = Location.of(out_dir, storage_options)
+    if storage_options and not out.is_url:
+        raise ConfigError("--storage-option", f"needs an fsspec URL as --out (got the folder {out.target})")
+    if out.scheme in PROCESS_LOCAL_SCHEMES and not shares_process(executor):
+        name = executor if isinstance(executor, str) else getattr(executor, "name", type(executor).__name__)
+        raise ConfigError(
+            "--out",
+            f"{out.target}: a {out.scheme}:// URL exists only inside this process and the {name} executor's "
+            "workers are other processes, so its files would be lost; use a folder or a shared URL (file://, s3://)",
+        )
+    try:
+        out.prepare()
+    except (FileExistsError, NotADirectoryError):
+        raise ConfigError("--out", f"{out.target} is a file, not a folder") from None
+    except OSError as exc:
+        raise ConfigError("--out", f"cannot create {out.target} ({exc.strerror or exc})") from None
+    except Exception as exc:  # noqa: BLE001 - a URL: a missing backend, credentials, the network
+        raise ConfigError("--out", f"cannot use {out.target} ({type(exc).__name__}: {exc})") from None
+    return out
+
+
+def _lock(out: Location) -> OutputLock:
+    """The output's lock, taken."""
+    lock = OutputLock(out)
+    try:
+        return lock.acquire()
+    except ConfigError:
+        raise
+    except OSError as exc:
+        raise ConfigError("--out", f"cannot write the lock {lock.where} ({exc.strerror or exc})") from None
+    except Exception as exc:  # noqa: BLE001 - a URL: credentials, the network
+        raise ConfigError("--out", f"cannot write the lock {lock.where} ({type(exc).__name__}: {exc})") from None
+
+
+def _remove(out: Location, name: str) -> None:
+    try:
+        out.remove(name)
+    except Exception as exc:  # noqa: BLE001 - OSError for a folder, many kinds for a URL
+        raise ConfigError(out.url(name), f"cannot remove it to record the run again ({exc}); move it away") from None
 
 
 def run_sweep(
@@ -204,9 +467,14 @@ def run_sweep(
     executor: str | Executor = "local",
     scheduler: str | None = None,
     retries: int = 2,
+    storage_options: Mapping[str, Any] | None = None,
     progress: IO[str] | None = sys.stderr,
 ) -> SweepResult:
     """Run (or resume) every run of a scenario on an executor.
+
+    Everything is checked before the first run starts: the scenario and its base file, the
+    executor, the output (created, then locked against other sweeps) and, on resume, every
+    final file found there.
 
     Args:
         scenario_path: the scenario YAML file.
@@ -218,39 +486,68 @@ def run_sweep(
             cluster), or an :class:`~gear_rig_sim.sweeps.executors.Executor` instance.
         scheduler: with ``dask``: the address of an existing scheduler (default: a
             ``LocalCluster`` on 127.0.0.1).
-        retries: with ``dask``: how many times a run whose worker died is submitted again.
-        progress: where the progress bar goes (None: no bar).
+        retries: how many times a run whose worker died is submitted again.
+        storage_options: fsspec options of a URL ``out_dir`` (e.g. ``endpoint_url``); the
+            workers get them too.
+        progress: where the progress bar and notes go (None: nowhere).
 
     Returns:
         The manifest rows; failed runs carry their reason in ``message``.
 
     Raises:
-        ConfigError: the scenario file is malformed, or the executor is unknown or unavailable.
+        ConfigError: the scenario or base file is malformed, the executor is unknown or
+            unavailable, the output cannot be used or another sweep holds it.
         KeyboardInterrupt: SIGINT/SIGTERM stopped the sweep (the manifest says what is done;
             run again to finish).
     """
-
     scenario = load_scenario(scenario_path)
-    out = Location.of(out_dir)
-    out.prepare()
+    check_executor(executor, scheduler, retries)
+    out = _output(out_dir, storage_options, executor)
+    lock = _lock(out)
+    try:
+        result = SweepResult(out.target if out.is_url else out.folder)
+
+        def say(note: str) -> None:
+            result.notes.append(note)
+            if progress is not None:
+                print(f"sweep {scenario.name}: {note}", file=progress, flush=True)
+
+        for note in lock.notes:
+            say(note)
+        return _sweep(scenario, out, result, say, workers, executor, scheduler, retries, progress)
+    finally:
+        lock.release()
+
+
+def _sweep(
+    scenario: Scenario,
+    out: Location,
+    result: SweepResult,
+    say: Callable[[str], None],
+    workers: int | None,
+    executor: str | Executor,
+    scheduler: str | None,
+    retries: int,
+    progress: IO[str] | None,
+) -> SweepResult:
+    """The sweep proper, with the output locked: resume check, runs, manifest."""
     out.remove_partials()
     previous = {row["name"]: row for row in read_manifest(out)}
-    result = SweepResult(out.target if out.is_url else out.folder)
     todo: list[RunSpec] = []
+    redone: dict[str, str] = {}
     for spec in scenario.runs:
         old = previous.get(spec.name)
-        final = out.exists(spec.file)
-        if final and (old is None or old.get("key") == spec.key):
-            if old is not None and old.get("status") == DONE:
-                row = old
-            else:
-                row = manifest_row(spec, DONE, "complete file found on resume")
-            result.rows.append(row)
-            result.skipped += 1
-            continue
-        if final:
-            out.remove(spec.file)  # recorded from another version of the scenario
-        result.rows.append(manifest_row(spec, PENDING))
+        if out.exists(spec.file):
+            if old is None or old.get("key") == spec.key:
+                row, problem = _resumed(out, spec, old)
+                if row is not None:
+                    result.rows.append(row)
+                    result.skipped += 1
+                    continue
+                redone[spec.name] = f"recorded again: the file found on resume was damaged ({problem})"
+                say(f"{out.url(spec.file)} is damaged ({problem}); the run is recorded again")
+            _remove(out, spec.file)  # damaged, or recorded from another version of the scenario
+        result.rows.append(manifest_row(spec, PENDING, redone.get(spec.name, "")))
         todo.append(spec)
     write_manifest(out, result.rows)
     position = {row["name"]: i for i, row in enumerate(result.rows)}
@@ -269,6 +566,8 @@ def run_sweep(
     try:
         with stop_on_signals(interrupt), runner:  # SIGTERM ends the sweep like Ctrl-C
             for row in runner.run(todo, out):
+                if row["name"] in redone:
+                    row = _with_note(row, redone[row["name"]])
                 result.rows[position[row["name"]]] = row
                 write_manifest(out, result.rows)
                 bar(total - result.count(PENDING), total, failed())
@@ -285,6 +584,9 @@ def run_sweep(
 
 
 __all__ = [
+    "MAX_DEPTH",
+    "MAX_NAME",
+    "MAX_RUNS",
     "Scenario",
     "SweepResult",
     "load_scenario",

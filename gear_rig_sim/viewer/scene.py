@@ -24,8 +24,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from gear_rig_sim.model.params import Parameters
 from gear_rig_sim.model.channels import INDEX
+from gear_rig_sim.model.params import Parameters
 from gear_rig_sim.viewer import gear_profile as gp
 
 if TYPE_CHECKING:

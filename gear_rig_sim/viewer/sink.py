@@ -26,8 +26,8 @@ from typing import Any
 import numpy as np
 
 from gear_rig_sim.errors import GearRigError
-from gear_rig_sim.model.params import Parameters
 from gear_rig_sim.model.channels import INDEX
+from gear_rig_sim.model.params import Parameters
 from gear_rig_sim.viewer.decimation import bucket_extrema
 from gear_rig_sim.viewer.modes import DEFAULT_URL, FORMS, RerunMode, RerunModeError, parse_rerun_mode, spawn_viewer
 from gear_rig_sim.viewer.scene import (

@@ -6,7 +6,8 @@ What a ROS 2 Jazzy graph on rmw_cyclonedds_cpp expects, and what this module doe
 - type ``pkg/msg/T`` is the DDS type ``pkg::msg::dds_::T_``: a keyless, final struct with the
   fields of the Jazzy ``.msg`` file in their order (the IDL structs below), sent as XCDR1
   (plain CDR, encapsulation ``CDR_LE``);
-- QoS as the rclpy side asks for (reliable, volatile, keep-last with the topic's depth);
+- QoS as the rclpy side asks for (reliable, volatile, keep-last with the topic's depth, or
+  keep-all for ``~/torque_cmd``);
 - participant USER_DATA ``enclave=/;`` and endpoint USER_DATA ``typehash=RIHS01_<hex>;``
   (the RIHS01 hash of the Jazzy definition, from the rosbags type store), and the node's
   entities announced on ``ros_discovery_info``, so ``ros2 node list`` shows the node;
@@ -28,7 +29,6 @@ from dataclasses import dataclass, field
 from typing import Any, Optional
 
 import numpy as np
-import yaml
 from cyclonedds._clayer import ddspy_take, ddspy_write
 from cyclonedds.core import DDSException, GuardCondition, InstanceState, ReadCondition, SampleState, ViewState, WaitSet
 from cyclonedds.domain import Domain, DomainParticipant
@@ -42,8 +42,8 @@ from cyclonedds.sub import DataReader, Subscriber
 from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 
-from gear_rig_sim.errors import ConfigError, TransportError
-from gear_rig_sim.model.params import Parameters, check_names
+from gear_rig_sim.errors import TransportError
+from gear_rig_sim.model.params import Parameters, check_names, load_yaml, read_text
 from gear_rig_sim.ros.messages import NODE_NAME, TYPESTORE, QosProfile, TopicSpec, from_fields, type_hash
 from gear_rig_sim.ros.transport.base import (
     RCL_NODE_PARAMETERS,
@@ -313,10 +313,11 @@ def endpoint_qos(profile: QosProfile, msgtype: str) -> Qos:
         else Policy.Reliability.BestEffort
     )
     durability = Policy.Durability.TransientLocal if profile.transient_local else Policy.Durability.Volatile
+    history = Policy.History.KeepAll if profile.keep_all else Policy.History.KeepLast(depth=profile.depth)
     return Qos(
         reliability,
         durability,
-        Policy.History.KeepLast(depth=profile.depth),
+        history,
         Policy.DataRepresentation(use_cdrv0_representation=True),
         Policy.Userdata(data=user_data(msgtype)),
     )
@@ -373,7 +374,8 @@ class DdsPublisherHandle:
         """Wait up to ``timeout`` s until every reliable reader has acknowledged the writes."""
         try:
             return bool(self._writer.wait_for_acks(duration(seconds=timeout)))
-        except DDSException:
+        except (DDSException, AttributeError):
+            # cyclonedds 11.0.1 raises AttributeError (Exception.DDS_RETCODE_TIMEOUT) on a timeout
             return False
 
     def publish(self, msg: Any) -> None:
@@ -532,11 +534,7 @@ class DdsTransport:
         has no parameter services, so they do not change while the node runs)."""
         overrides: dict[str, Any] = {}
         for path in self._ros_args.params_files:
-            try:
-                with open(path, encoding="utf-8") as handle:
-                    tree = yaml.safe_load(handle)
-            except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-                raise ConfigError("--params-file", f"{path}: cannot read a ROS 2 params file ({exc})") from None
+            tree = load_yaml(read_text(path, "a ROS 2 params file"), path)
             overrides.update(params_file_values(tree, self.node_path, path))
         overrides.update(self._ros_args.parameters)
         for name in RCL_NODE_PARAMETERS:

@@ -53,7 +53,7 @@ from gear_rig_sim.ros.transport.timers import SteadyTimer, TimerSchedule
 def ros_qos(profile: QosProfile) -> QoSProfile:
     """The rclpy QoS of a topic (the same policies the ``dds`` side sets)."""
     return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
+        history=HistoryPolicy.KEEP_ALL if profile.keep_all else HistoryPolicy.KEEP_LAST,
         depth=profile.depth,
         reliability=ReliabilityPolicy.RELIABLE if profile.reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if profile.transient_local else DurabilityPolicy.VOLATILE,

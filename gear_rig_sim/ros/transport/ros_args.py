@@ -5,7 +5,7 @@ side reads the same arguments, so one command line serves both sides:
 
 - ``-r``/``--remap``: ``__node:=NAME``, ``__ns:=/NS`` and topic remaps ``FROM:=TO`` (names
   resolved as rcl resolves them, ``~`` included; a ``node:`` prefix limits a rule to that node);
-- ``-p``/``--param NAME:=VALUE`` (VALUE read as YAML);
+- ``-p``/``--param NAME:=VALUE`` (VALUE read as YAML 1.2);
 - ``--params-file FILE``: the sections rcl applies to the node (``/**``, ``/**/NAME``,
   ``NAME``, ``/NS/NAME`` and ``*`` wildcards), in file order, then the ``-p`` values;
 - ``--log-level``, ``--enclave``, ``--disable-*`` / ``--enable-*`` logging flags: accepted,
@@ -16,15 +16,14 @@ Anything else is refused, as rcl refuses it.
 
 from __future__ import annotations
 
-import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import yaml
 
 from gear_rig_sim.errors import ConfigError
-from gear_rig_sim.model.params import flatten
+from gear_rig_sim.model.params import Yaml12Loader, params_file_values
 
 _FLAGS_WITH_VALUE = ("--log-level", "-e", "--enclave", "--log-config-file")
 _FLAGS = ("--enable-rosout-logs", "--disable-rosout-logs", "--enable-stdout-logs", "--disable-stdout-logs",
@@ -75,7 +74,7 @@ def parse_ros_args(argv: Sequence[str]) -> RosArguments:
             if word in ("-p", "--param"):
                 name, text = _rule(value, word)
                 try:
-                    out.parameters[name] = yaml.safe_load(text) if text.strip() else text
+                    out.parameters[name] = yaml.load(text, Loader=Yaml12Loader) if text.strip() else text
                 except yaml.YAMLError:
                     out.parameters[name] = text
             elif word == "--params-file":
@@ -94,31 +93,6 @@ def parse_ros_args(argv: Sequence[str]) -> RosArguments:
             continue
         raise ConfigError("--ros-args", f"unknown ROS arguments [{word!r}]")
     return out
-
-
-def _section_pattern(key: str) -> re.Pattern[str]:
-    """A params-file node key (``/**``, ``/ns/*``, ``name``) as a regex on ``/ns/name``."""
-    key = key if key.startswith("/") else "/" + key
-    parts = []
-    for token in key.strip("/").split("/"):
-        parts.append("(/[^/]+)*" if token == "**" else "/" + re.escape(token).replace(r"\*", "[^/]*"))
-    return re.compile("".join(parts) + "$")
-
-
-def params_file_values(tree: Any, node_path: str, source: str) -> dict[str, Any]:
-    """The nested parameters of ``tree`` (a params file) that rcl gives the node ``node_path``."""
-    if not isinstance(tree, Mapping):
-        raise ConfigError(source, "a ROS 2 params file must hold a mapping of node names")
-    values: dict[str, Any] = {}
-    for key, section in tree.items():
-        if not isinstance(section, Mapping) or "ros__parameters" not in section:
-            raise ConfigError(source, f"node section {key!r} has no ros__parameters")
-        if _section_pattern(str(key)).match(node_path):
-            params = section["ros__parameters"]
-            if not isinstance(params, Mapping):
-                raise ConfigError(source, f"{key}: ros__parameters must be a mapping")
-            values.update(flatten(params))
-    return values
 
 
 __all__ = ["RosArguments", "params_file_values", "parse_ros_args"]
