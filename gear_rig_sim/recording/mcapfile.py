@@ -15,7 +15,7 @@ attachments, chunks each followed by their message indexes), data end, summary (
 channels, statistics, chunk/attachment/metadata indexes, summary offsets), footer. Times are
 integer nanoseconds. One thread owns an instance.
 
-Integrity (what :mod:`gear_rig_sim.recording.dataset` checks): each chunk carries the CRC32 of
+Integrity (what :mod:`gear_rig_sim.recording.mcapread` checks): each chunk carries the CRC32 of
 its uncompressed records (``uncompressed_crc``), the data end the CRC32 of the data section
 (every byte from the leading magic to the data end record), the footer the CRC32 of the summary
 and footer (the MCAP spec's definitions, which ``mcap``'s readers check with
