@@ -30,6 +30,7 @@ gear_rig:
       stiffness_one_pair: 0.75e+8  # N/m, k_l
       stiffness_two_pair: 1.25e+8  # N/m, k_u
       damping: 1.8                 # N s/m, c_m
+      sign_convention: physical    # the mesh force separates the wheels; "paper": eq. 5 as printed
     load:
       drive_torque: 45.0           # N m, M on the pinion (section 4)
       max_torque: 200.0            # N m, commands beyond this are refused

@@ -94,8 +94,9 @@ def test_bad_config_file_and_outputs(tmp_path: Path) -> None:
 
 
 def test_diverging_run_exits_1(tmp_path: Path) -> None:
-    done = cli("simulate", "--duration", "0.05", "--set", "pinion.bearing_stiffness=1e3",
-               "--set", "gear.bearing_stiffness=1e3", "--out", str(tmp_path / "a.csv"))
+    done = cli("simulate", "--duration", "0.05", "--set", "pinion.bearing_stiffness=1e3",  # eq. 5's sign pulls
+               "--set", "gear.bearing_stiffness=1e3", "--set", "mesh.sign_convention=paper",  # d' down to R1+R2
+               "--out", str(tmp_path / "a.csv"))
     assert done.returncode == 1 and "base radii" in done.stderr
     assert not (tmp_path / "a.csv").exists()
 

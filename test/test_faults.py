@@ -19,7 +19,8 @@ from gear_rig_sim.model.simulator import SampleBlock, Simulator
 from gear_rig_sim.paper.reference import ReferenceModel, reference_trajectory
 
 #: SHA-256 of the 22 contract channels of 0.02 s runs of the model before faults existed (commit
-#: ba0f5cd, x86-64): with every fault off, the output must stay identical bit for bit.
+#: ba0f5cd, x86-64, eq. 5's sign as printed): with every fault off and the paper's sign, the
+#: output must stay identical bit for bit.
 PAPER_MODEL_SHA256 = [
     ("new", {}, "bdf934476a2dff159dc29f4153b4ffebfbd72995363014df987b7e0a7253b323"),
     ("previous", {}, "2c1f1790f4bf25effb8a4cfe9cc104b7ca9ca8dc43b4e8304494270533b16e31"),
@@ -39,7 +40,7 @@ def run(overrides: dict[str, Any], duration: float, model: str | None = None) ->
 
 @pytest.mark.parametrize(("model", "overrides", "digest"), PAPER_MODEL_SHA256)
 def test_faults_off_reproduce_the_paper_model_bit_for_bit(model: str, overrides: dict[str, Any], digest: str) -> None:
-    block = run(overrides, 0.02, model)
+    block = run({**overrides, "mesh.sign_convention": "paper"}, 0.02, model)
     assert CHANNELS[22:] == ("contact_state", "tachometer") and block.data.shape[0] == len(CHANNELS)
     assert hashlib.sha256(block.data[:22].tobytes()).hexdigest() == digest
     assert np.all(block.column("contact_state") == 1.0)
@@ -148,9 +149,13 @@ def test_backlash_light_load_loses_contact_and_is_never_tensile() -> None:
 
 
 def test_backlash_on_never_pulls_at_full_load() -> None:
-    block = run({**STEADY, "backlash.enabled": True}, 0.05)
+    # eq. 5's sign: its mesh force turns tensile at times, which contact loss must cut off
+    block = run({**STEADY, "backlash.enabled": True, "mesh.sign_convention": "paper"}, 0.05)
     state, force = block.column("contact_state"), block.column("mesh_force")
     assert np.all(force >= 0.0) and np.any(state == 0.0) and not np.any(state == -1.0)
+    # the physical sign at full load: the teeth stay on their drive flanks
+    block = run({**STEADY, "backlash.enabled": True}, 0.05)
+    assert np.all(block.column("mesh_force") >= 0.0) and not np.any(block.column("contact_state") == -1.0)
 
 
 def test_chip_lowers_the_stiffness_only_while_the_tooth_is_in_mesh() -> None:

@@ -12,7 +12,7 @@ from gear_rig_sim.model.mesh import crossing_fraction, mesh_phase, mesh_stiffnes
 from gear_rig_sim.model.params import default_params
 from gear_rig_sim.paper.reference import ReferenceModel
 
-P = default_params()
+P = default_params().with_overrides({"mesh.sign_convention": "paper"})  # eq. 5 as printed: sign +1
 R1, R2, D = P.pinion.base_radius, P.gear.base_radius, P.mesh.center_distance
 RB = R1 + R2
 COS0 = RB / D
@@ -21,7 +21,7 @@ SIN0 = math.sqrt(1 - COS0**2)
 
 def kernel_delta(model: int, q: np.ndarray) -> tuple[float, np.ndarray]:
     x1, y1, t1, x2, y2, t2 = q
-    delta, gx, gy, *_ = mesh_geometry(model, x1, y1, x2, y2, R1 * t1 + R2 * t2, D, RB, COS0, SIN0)
+    delta, gx, gy, *_ = mesh_geometry(model, x1, y1, x2, y2, R1 * t1 + R2 * t2, D, RB, COS0, SIN0, 1.0)
     return delta, np.array([-gx, -gy, R1, gx, gy, R2])
 
 
@@ -45,6 +45,22 @@ def test_gradient_matches_eqs_19_to_26_and_finite_differences(seed: int) -> None
     np.testing.assert_allclose(grad, fd, rtol=1e-5, atol=1e-7)
 
 
+@pytest.mark.parametrize("model", [NEW, PREVIOUS])
+def test_the_physical_sign_negates_the_translational_part(model: int) -> None:
+    rng = np.random.default_rng(7)
+    q = np.concatenate([rng.normal(0, 5e-4, 2), rng.normal(0, 1, 1), rng.normal(0, 5e-4, 2), rng.normal(0, 1, 1)])
+    x1, y1, t1, x2, y2, t2 = q
+    u = R1 * t1 + R2 * t2
+    paper = mesh_geometry(model, x1, y1, x2, y2, u, D, RB, COS0, SIN0, 1.0)
+    physical = mesh_geometry(model, x1, y1, x2, y2, u, D, RB, COS0, SIN0, -1.0)
+    assert physical[0] - u == pytest.approx(-(paper[0] - u), rel=1e-12)
+    assert (physical[1], physical[2]) == (-paper[1], -paper[2]) and physical[3:] == paper[3:]
+    ref = ReferenceModel(default_params(), "new" if model == NEW else "previous")  # physical: the default
+    assert ref.delta(q) == pytest.approx(physical[0], rel=1e-9)
+    np.testing.assert_allclose(ref.gradient(q), [-physical[1], -physical[2], R1, physical[1], physical[2], R2],
+                               rtol=1e-9)
+
+
 def test_previous_and_torsional_models() -> None:
     q = np.array([1e-4, -2e-4, 0.3, -1e-4, 3e-4, -0.2])
     delta, grad = kernel_delta(PREVIOUS, q)
@@ -58,15 +74,15 @@ def test_previous_and_torsional_models() -> None:
 def test_pressure_angle_and_contact_ratio_follow_centre_distance() -> None:
     path = path_of_addenda(P.pinion.addendum_radius, R1, P.gear.addendum_radius, R2)
     inv_pb = 1.0 / P.mesh.base_pitch
-    nominal = mesh_geometry(NEW, 0.0, 0.0, 0.0, 0.0, 0.0, D, RB, COS0, SIN0)
-    closer = mesh_geometry(NEW, 2e-4, 0.0, -2e-4, 0.0, 0.0, D, RB, COS0, SIN0)
+    nominal = mesh_geometry(NEW, 0.0, 0.0, 0.0, 0.0, 0.0, D, RB, COS0, SIN0, 1.0)
+    closer = mesh_geometry(NEW, 2e-4, 0.0, -2e-4, 0.0, 0.0, D, RB, COS0, SIN0, 1.0)
     # Centres closer: cos α = (R1+R2)/d' grows, α falls, ℓ = d' sin α shrinks, m_p grows (eq. 6).
     assert closer[3] > nominal[3] and closer[5] < nominal[5]
     assert contact_ratio(closer[5], path, inv_pb) > contact_ratio(nominal[5], path, inv_pb)
     assert contact_ratio(nominal[5], path, inv_pb) == pytest.approx(1.6088775, rel=1e-6)
     dprime = D - 4e-4
     assert math.atan2(closer[4], closer[3]) == pytest.approx(math.acos(RB / dprime), rel=1e-12)  # eq. 3
-    assert math.isnan(mesh_geometry(NEW, 2e-3, 0.0, -2e-3, 0.0, 0.0, D, RB, COS0, SIN0)[5])
+    assert math.isnan(mesh_geometry(NEW, 2e-3, 0.0, -2e-3, 0.0, 0.0, D, RB, COS0, SIN0, 1.0)[5])
 
 
 def test_square_wave_two_pair_fraction() -> None:

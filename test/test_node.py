@@ -214,7 +214,8 @@ def test_a_command_replaced_before_a_tick_is_counted_as_superseded() -> None:
 
 
 def test_a_diverging_tick_reports_an_error_and_stops(caplog: pytest.LogCaptureFixture) -> None:
-    rig, transport, sink = _rig(**{"pinion.bearing_stiffness": 5e5, "load.max_torque": 5000.0})
+    rig, transport, sink = _rig(**{"pinion.bearing_stiffness": 5e5, "load.max_torque": 5000.0,
+                                   "mesh.sign_convention": "paper"})  # eq. 5's sign: d' falls to R1 + R2
     transport.time += 0.01
     rig.tick()
     with caplog.at_level(logging.INFO, logger="fake_rig"):
@@ -238,6 +239,7 @@ def test_a_diverging_tick_reports_an_error_and_stops(caplog: pytest.LogCaptureFi
 
 def test_run_raises_the_simulation_error_after_stopping() -> None:
     params = load_params(overrides={"initial.state": "steady", "pinion.bearing_stiffness": 5e5,
+                                    "mesh.sign_convention": "paper",
                                     "load.max_torque": 5000.0, "load.drive_torque": 5000.0})
     transport = FakeTransport()
 

@@ -10,6 +10,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
+from gear_rig_sim.model.channels import INDEX
 from gear_rig_sim.model.params import default_params
 from gear_rig_sim.model.simulator import SampleBlock, Simulator
 from gear_rig_sim.model.steady_state import steady_speed
@@ -58,10 +59,35 @@ def test_bearings_in_static_equilibrium_with_the_mesh_force(steady: SampleBlock)
                          ("x2", 3, P.gear.bearing_stiffness), ("y2", 4, P.gear.bearing_stiffness)):
         # eqs. 13-14, 16-17 averaged over whole mesh cycles: k x̄ = -mean(F ∂δ/∂x)
         assert k * steady.column(name).mean() == pytest.approx(-np.mean(force * grad[row]), rel=5e-3)
-    # The paper's sign convention: the centres move towards each other, α falls below 20°.
-    assert steady.column("x1").mean() > 0 > steady.column("x2").mean()
+    # The physical sign: the mesh force pushes the centres apart, α rises above its nominal
+    # 19.95° (the static state at k_b = 1e6 N/m: 21.52°, m_p = 1.359, d' = 50.52 mm).
+    assert steady.column("x1").mean() < 0 < steady.column("x2").mean()
     alpha = math.degrees(steady.column("pressure_angle").mean())
-    assert 18.2 < alpha < 18.5  # the paper: 18.38° at k_b = 1e6 N/m
+    assert 21.4 < alpha < 21.65
+
+
+@pytest.mark.parametrize(
+    ("sign", "kb", "alpha", "m_p"),
+    [("physical", 1e6, 21.519, 1.359), ("physical", 5e6, 20.265, 1.559), ("physical", 1e7, 20.107, 1.584),
+     ("paper", 1e6, 18.346, 1.859), ("paper", 5e6, 19.630, 1.659), ("paper", 1e7, 19.790, 1.634)],
+)
+def test_static_state_of_both_sign_conventions(sign: str, kb: float, alpha: float, m_p: float) -> None:
+    """Pressure angle and contact ratio of the loaded state (as an independent integration of
+    the paper's equations gave them), and the bearings' balance k x̄ = -mean(F ∂δ/∂x)."""
+    p = P.with_overrides({"mesh.sign_convention": sign, "pinion.bearing_stiffness": kb,
+                          "gear.bearing_stiffness": kb, "initial.state": "steady"})
+    block = Simulator(p).run(0.03)
+    tail = block.data[:, block.data.shape[1] // 3:]
+    index = INDEX
+    assert math.degrees(tail[index["pressure_angle"]].mean()) == pytest.approx(alpha, abs=0.02)
+    assert tail[index["contact_ratio"]].mean() == pytest.approx(m_p, abs=0.003)
+    ref = ReferenceModel(p)
+    x1 = tail[index["x1"]].mean()
+    grad = np.array([ref.gradient(q)[0] for q in tail[1:7].T])
+    # eq. 13 averaged: k1 x̄1 = -mean(F ∂δ/∂x1), and the force pushes the pinion away from the
+    # gear (x1 < 0) only with the physical sign
+    assert kb * x1 == pytest.approx(-np.mean(tail[index["mesh_force"]] * grad), rel=5e-3)
+    assert (x1 < 0) == (sign == "physical")
 
 
 def test_power_balance(steady: SampleBlock) -> None:

@@ -109,7 +109,8 @@ def test_a_command_flood_is_counted_in_full(pairing: tuple[str, str], tmp_path: 
 
 #: Soft bearings and a torque limit that lets a 5000 N m command through: the bearings give way
 #: (SimulationError, "base radii") within 1 ms of simulated time after it.
-DIVERGING = ["--set", "pinion.bearing_stiffness=5e5", "--set", "load.max_torque=5000"]
+DIVERGING = ["--set", "pinion.bearing_stiffness=5e5", "--set", "load.max_torque=5000",
+             "--set", "mesh.sign_convention=paper"]  # eq. 5's sign pulls the centres together
 
 
 @pytest.mark.parametrize("rig_side", [pytest.param("rclpy", marks=needs_rclpy), pytest.param("dds", marks=needs_rclpy)])

@@ -61,11 +61,12 @@ from gear_rig_sim.model.mesh import crossing_fraction, mesh_cycle, mesh_phase, m
     C_M2, C_I2, C_E2, C_K2, C_C2, C_CT2, C_R2, C_TEETH2,
     C_D, C_RB, C_INV_PB, C_PATH, C_KL, C_KU, C_CM, C_RS,
     C_DT, C_BETA, C_GAMMA, C_TOL, C_MAXIT, C_COSA0, C_SINA0,
-    C_FAULT, C_F_TOOTH, C_F_TEETH, C_F_REDUCTION, C_F_ERROR, C_BACKLASH, C_BL_WIDTH,
-) = range(38)
-N_CONSTANTS = 38
+    C_FAULT, C_F_TOOTH, C_F_TEETH, C_F_REDUCTION, C_F_ERROR, C_BACKLASH, C_BL_WIDTH, C_SIGN,
+) = range(39)
+N_CONSTANTS = 39
 #: C_FAULT, C_BACKLASH: 1.0 switches on a tooth fault / contact loss (gear_rig_sim.model.faults),
-#: 0.0 (the default) keeps the paper's model on its own code path.
+#: 0.0 (the default) keeps the paper's model on its own code path. C_SIGN: the sign of the
+#: translational part of δ (geometry.SIGNS: -1 physical, +1 the paper's eq. 5).
 
 # --- state vector ------------------------------------------------------------------------
 #: q = (x1, y1, θ1, x2, y2, θ2) at S_Q (θ as the hi part of a compensated sum), q̇ at S_V,
@@ -131,7 +132,7 @@ def _choose_part(model, mesh, fault, left, restart, split, q, theta1_lo, u0, v, 
         (status, h, k_m, k_e, restart): the part's length (s), its mesh stiffness (N/m) and
         profile-error force (N, zero without a fault), and whether a re-solve must follow.
     """
-    d, rb, cos_a0, sin_a0, _cm, path, inv_pb, kl, ku, cycles_per_rad = mesh
+    d, rb, cos_a0, sin_a0, _cm, path, inv_pb, kl, ku, cycles_per_rad, sign = mesh
     faulty, f_tooth, f_teeth, f_reduction, f_error, _backlash, _width = fault
     cycle0 = 0.0
     if faulty:
@@ -143,7 +144,8 @@ def _choose_part(model, mesh, fault, left, restart, split, q, theta1_lo, u0, v, 
     margin = 2.0 * abs(dphase) + CONTACT_RATIO_DRIFT
     if m_p <= 0.0 or abs(phase0 - (m_p - 1.0)) < margin or min(phase0, 1.0 - phase0) < margin:
         ell_p = mesh_geometry(
-            model, q[0] + h * v[0], q[1] + h * v[1], q[3] + h * v[3], q[4] + h * v[4], u0, d, rb, cos_a0, sin_a0
+            model, q[0] + h * v[0], q[1] + h * v[1], q[3] + h * v[3], q[4] + h * v[4], u0, d, rb, cos_a0, sin_a0,
+            sign,
         )[5]
         if not math.isfinite(ell_p):
             return BAD_GEOMETRY, 0.0, 0.0, 0.0, False
@@ -232,7 +234,7 @@ def _newton(  # type: ignore[no-untyped-def]
     """
     m1, e1, j1, k1, c1, ct1, r1 = wheel1
     m2, e2, j2, k2, c2, ct2, r2 = wheel2
-    d, rb, cos_a0, sin_a0, cm, _path, _inv_pb, _kl, _ku, _cycles = mesh
+    d, rb, cos_a0, sin_a0, cm, _path, _inv_pb, _kl, _ku, _cycles, sign = mesh
     faulty, _tooth, _teeth, _reduction, _error, backlash, bl = fault
     tol, max_it = solver
     blocks, ecc, z, gz = tangent
@@ -255,7 +257,7 @@ def _newton(  # type: ignore[no-untyped-def]
         if it > 1:
             qx1, qy1, qx2, qy2, dth1, dth2 = _newmark_positions(q, disp, (a0, a1, a2, a3, a4, a5), bdt2)
             delta, gx, gy, _cos_a, _sin_a, ell = mesh_geometry(
-                model, qx1, qy1, qx2, qy2, u0 + r1 * dth1 + r2 * dth2, d, rb, cos_a0, sin_a0
+                model, qx1, qy1, qx2, qy2, u0 + r1 * dth1 + r2 * dth2, d, rb, cos_a0, sin_a0, sign
             )
             if not math.isfinite(ell):
                 return BAD_GEOMETRY, it, (a0, a1, a2, a3, a4, a5), ell, accept
@@ -329,14 +331,16 @@ def _kahan_add(hi, lo, increment):  # type: ignore[no-untyped-def]
 def _mesh_constants(c):  # type: ignore[no-untyped-def]
     """The constants vector as tuples the inlined helpers take (arrays passed to them would be
     reference-counted on every call): each wheel (m, ε, I + m ε², k, c, ct, R), the mesh
-    (d, R1+R2, cos α0, sin α0, c_m, √(A1²-R1²)+√(A2²-R2²), 1/p_b, k_l, k_u, N1/2π), the fault
+    (d, R1+R2, cos α0, sin α0, c_m, √(A1²-R1²)+√(A2²-R2²), 1/p_b, k_l, k_u, N1/2π, sign of δ's
+    translational part), the fault
     (on, tooth, teeth, reduction, error, backlash on, backlash width) and the solver (tolerance,
     iteration limit)."""
     m1, e1, m2, e2 = c[C_M1], c[C_E1], c[C_M2], c[C_E2]
     return (
         (m1, e1, c[C_I1] + m1 * e1 * e1, c[C_K1], c[C_C1], c[C_CT1], c[C_R1]),
         (m2, e2, c[C_I2] + m2 * e2 * e2, c[C_K2], c[C_C2], c[C_CT2], c[C_R2]),
-        (c[C_D], c[C_RB], c[C_COSA0], c[C_SINA0], c[C_CM], c[C_PATH], c[C_INV_PB], c[C_KL], c[C_KU], c[C_PHASE]),
+        (c[C_D], c[C_RB], c[C_COSA0], c[C_SINA0], c[C_CM], c[C_PATH], c[C_INV_PB], c[C_KL], c[C_KU], c[C_PHASE],
+         c[C_SIGN]),
         (c[C_FAULT] != 0.0, c[C_F_TOOTH], c[C_F_TEETH], c[C_F_REDUCTION], c[C_F_ERROR],
          c[C_BACKLASH] != 0.0, c[C_BL_WIDTH]),
         (c[C_TOL], int(c[C_MAXIT])),
@@ -358,7 +362,7 @@ def newmark_steps(st, c, model, torque, dt, n_steps):  # type: ignore[no-untyped
     beta, gamma = c[C_BETA], c[C_GAMMA]
     wheel1, wheel2, mesh, fault, solver = _mesh_constants(c)
     r1, r2 = wheel1[6], wheel2[6]
-    d, rb, cos_a0, sin_a0, _cm, path, inv_pb, kl, ku, _cycles = mesh
+    d, rb, cos_a0, sin_a0, _cm, path, inv_pb, kl, ku, _cycles, sign = mesh
     split = kl != ku or fault[0]
     # Tangent factors of a whole step without eccentricity (the usual case), computed once.
     no_ecc = wheel1[1] == 0.0 and wheel2[1] == 0.0
@@ -400,7 +404,7 @@ def newmark_steps(st, c, model, torque, dt, n_steps):  # type: ignore[no-untyped
             )
             qx1, qy1, qx2, qy2, dth1, dth2 = _newmark_positions(q, disp, a, bdt2)  # predictor a' = a
             delta, gx, gy, _cos_a, _sin_a, ell = mesh_geometry(
-                model, qx1, qy1, qx2, qy2, u0 + r1 * dth1 + r2 * dth2, d, rb, cos_a0, sin_a0
+                model, qx1, qy1, qx2, qy2, u0 + r1 * dth1 + r2 * dth2, d, rb, cos_a0, sin_a0, sign
             )
             if not math.isfinite(ell):
                 return BAD_GEOMETRY
@@ -440,7 +444,7 @@ def write_sample(st, c, model, out, col, t):  # type: ignore[no-untyped-def]
     out[OUT_Q + 2, col] = st[2] + st[S_TH1_LO]
     out[OUT_Q + 5, col] = st[5] + st[S_TH2_LO]
     delta, gx, gy, cos_a, sin_a, ell = mesh_geometry(
-        model, st[0], st[1], st[3], st[4], st[S_U], c[C_D], c[C_RB], c[C_COSA0], c[C_SINA0]
+        model, st[0], st[1], st[3], st[4], st[S_U], c[C_D], c[C_RB], c[C_COSA0], c[C_SINA0], c[C_SIGN]
     )
     ddelta = (gx * (st[S_V + 3] - st[S_V]) + gy * (st[S_V + 4] - st[S_V + 1])
               + c[C_R1] * st[S_V + 2] + c[C_R2] * st[S_V + 5])

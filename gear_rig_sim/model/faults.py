@@ -37,7 +37,7 @@ import math
 import numpy as np
 
 from gear_rig_sim.model._jit import inline_kernel
-from gear_rig_sim.model.geometry import MODEL_CODES, mesh_geometry
+from gear_rig_sim.model.geometry import MODEL_CODES, SIGNS, mesh_geometry
 from gear_rig_sim.model.params import Parameters, nominal_contact_ratio
 
 #: Contact states of the ``contact_state`` channel.
@@ -126,10 +126,11 @@ def unbalance_response(params: Parameters, q: np.ndarray, omega: float, wheel: s
     cos_a0 = rb / d
     sin_a0 = math.sqrt(1.0 - cos_a0 * cos_a0)
     r = (p.base_radius, g.base_radius)
+    sign = SIGNS[mesh.sign_convention]
 
     def delta(x: np.ndarray) -> float:
         u = r[0] * x[2] + r[1] * x[5]
-        return float(mesh_geometry(code, x[0], x[1], x[3], x[4], u, d, rb, cos_a0, sin_a0)[0])
+        return float(mesh_geometry(code, x[0], x[1], x[3], x[4], u, d, rb, cos_a0, sin_a0, sign)[0])
 
     step = 1e-7
     eye = np.eye(6) * step

@@ -6,9 +6,13 @@ origin, the gear centre by (x2, y2) from (d, 0); θ is the total rotation (rad),
 driven positive. The rotational part of δ, ``u = R1 θ1 + R2 θ2`` (m), is carried by the
 integrator as a state of its own so that δ stays exact after any number of revolutions.
 
-Sign convention (the paper's, kept deliberately): a positive drive torque gives δ > 0 and a
-mesh force that pulls the two centres towards each other, so that under load d' < d and the
-pressure angle falls below its nominal value (section 4: 18.38° at k_b = 1e6 N/m).
+Sign of the translational part (``mesh.sign_convention``): the paper's eq. 5, δ = (x2-x1)
+sin(α-ψ) + (y2-y1) cos(α-ψ) + u, decreases as the pinion moves toward the gear, so its mesh
+force -F ∂δ/∂x1 pulls the centres together: under load d' < d and the pressure angle falls
+(section 4: 18.38° at k_b = 1e6 N/m). A contact force on involute teeth pushes the wheels
+apart, so the ``physical`` convention (the default) negates the translational part of δ and of
+its gradient: δ = -[(x2-x1) sin(α-ψ) + (y2-y1) cos(α-ψ)] + u, and under load d' > d, the
+pressure angle rises. ``paper`` keeps eq. 5 as printed. The torsional model has no translation.
 
 No inverse trigonometry in the hot path: cos α = (R1+R2)/d', sin α = √(d'²-(R1+R2)²)/d',
 cos ψ = (x2-x1+d)/d', sin ψ = (y2-y1)/d'.
@@ -24,9 +28,12 @@ from gear_rig_sim.model._jit import inline_kernel
 NEW, PREVIOUS, TORSIONAL = 0, 1, 2
 MODEL_CODES = {"new": NEW, "previous": PREVIOUS, "torsional": TORSIONAL}
 
+#: ``mesh.sign_convention`` → the ``sign`` of :func:`mesh_geometry`.
+SIGNS = {"physical": -1.0, "paper": 1.0}
+
 
 @inline_kernel
-def mesh_geometry(model, x1, y1, x2, y2, u, d, rb, cos_a0, sin_a0):  # type: ignore[no-untyped-def]
+def mesh_geometry(model, x1, y1, x2, y2, u, d, rb, cos_a0, sin_a0, sign):  # type: ignore[no-untyped-def]
     """Mesh deformation and its translational gradient for one configuration.
 
     Args:
@@ -35,6 +42,7 @@ def mesh_geometry(model, x1, y1, x2, y2, u, d, rb, cos_a0, sin_a0):  # type: ign
         u: rotational part of δ, R1 θ1 + R2 θ2, m.
         d: nominal centre distance, m. rb: R1 + R2, m.
         cos_a0, sin_a0: the nominal pressure angle (eq. 29).
+        sign: +1 for the paper's eq. 5, -1 for the physical convention (see the module docstring).
 
     Returns:
         (δ, gx, gy, cos α, sin α, ℓ): δ in m; gx = ∂δ/∂x2 = -∂δ/∂x1 and gy = ∂δ/∂y2 = -∂δ/∂y1
@@ -46,8 +54,8 @@ def mesh_geometry(model, x1, y1, x2, y2, u, d, rb, cos_a0, sin_a0):  # type: ign
         return u, 0.0, 0.0, cos_a0, sin_a0, d * sin_a0
     if model == PREVIOUS:
         # eqs. 29-30: α constant, ψ = 0.
-        delta = (x2 - x1) * sin_a0 + (y2 - y1) * cos_a0 + u
-        return delta, sin_a0, cos_a0, cos_a0, sin_a0, d * sin_a0
+        delta = sign * ((x2 - x1) * sin_a0 + (y2 - y1) * cos_a0) + u
+        return delta, sign * sin_a0, sign * cos_a0, cos_a0, sin_a0, d * sin_a0
     cx = x2 - x1 + d
     cy = y2 - y1
     dd2 = cx * cx + cy * cy  # d'², eq. 2
@@ -63,14 +71,14 @@ def mesh_geometry(model, x1, y1, x2, y2, u, d, rb, cos_a0, sin_a0):  # type: ign
     sin_p = cy * inv_dd
     sin_phi = sin_a * cos_p - cos_a * sin_p  # sin(α - ψ)
     cos_phi = cos_a * cos_p + sin_a * sin_p  # cos(α - ψ)
-    delta = (x2 - x1) * sin_phi + (y2 - y1) * cos_phi + u  # eq. 5
+    delta = sign * ((x2 - x1) * sin_phi + (y2 - y1) * cos_phi) + u  # eq. 5 (sign: the convention)
     # eqs. 21-22 with 24-26 (eq. 24-25 printed without the bracket around d'² - (R1+R2)²):
     # since (x2-x1+d) sin φ + (y2-y1) cos φ = ℓ, δ = ℓ - d sin φ + u, whence
     # ∂δ/∂x2 = cx/ℓ - d cos φ (rb cx/ℓ + cy)/d'² and ∂δ/∂y2 = cy/ℓ - d cos φ (rb cy/ℓ - cx)/d'².
     inv_ell = 1.0 / ell
     k = d * cos_phi * inv_dd * inv_dd
-    gx = cx * inv_ell - k * (rb * cx * inv_ell + cy)
-    gy = cy * inv_ell - k * (rb * cy * inv_ell - cx)
+    gx = sign * (cx * inv_ell - k * (rb * cx * inv_ell + cy))
+    gy = sign * (cy * inv_ell - k * (rb * cy * inv_ell - cx))
     return delta, gx, gy, cos_a, sin_a, ell
 
 

@@ -28,6 +28,7 @@ INITIAL_STATES = ("rest", "steady")
 FAULT_TYPES = ("none", "crack", "chip", "pitting")
 FAULT_WHEELS = ("pinion", "gear")
 PROFILE_TYPES = ("none", "step", "ramp")
+SIGN_CONVENTIONS = ("physical", "paper")
 
 #: How far p_b may differ from 2π R_b / N (relative): the paper's Table 1 rounds p_b to
 #: 0.0059 m where 2π R1 / N1 = 0.005906 m.
@@ -109,6 +110,11 @@ class Mesh:
         "N/m", f"mesh stiffness k_u, two pairs in contact ({_TABLE})", "positive", default=1.25e8
     )
     damping: float = param("N s/m", f"mesh damping c_m ({_TABLE})", "nonnegative", default=1.8)
+    sign_convention: str = param(
+        "", "sign of the translational part of δ: physical (the mesh force separates the wheels) | paper "
+        "(eq. 5 as printed, which pulls them together; docs/model.md)", "choice",
+        default="physical", choices=SIGN_CONVENTIONS,
+    )
 
 
 @dataclass(frozen=True)

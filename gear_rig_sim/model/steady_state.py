@@ -50,7 +50,7 @@ def steady_state(params: Parameters, constants: np.ndarray, code: int, torque: f
     u = 0.0
     for _ in range(200):
         delta0, gx, gy, _, _, ell = mesh_geometry(
-            code, x1, y1, x2, y2, 0.0, c[dyn.C_D], c[dyn.C_RB], c[dyn.C_COSA0], c[dyn.C_SINA0]
+            code, x1, y1, x2, y2, 0.0, c[dyn.C_D], c[dyn.C_RB], c[dyn.C_COSA0], c[dyn.C_SINA0], c[dyn.C_SIGN]
         )
         if not math.isfinite(ell):
             raise ConfigError(

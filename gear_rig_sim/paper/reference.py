@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gear_rig_sim.model.faults import fault_terms
+from gear_rig_sim.model.geometry import SIGNS
 from gear_rig_sim.model.params import Parameters
 
 #: (k_m in N/m, k_e in N): the mesh stiffness and the profile-error force of the pairs in contact.
@@ -49,6 +50,8 @@ class ReferenceModel:
             fault_terms(params)
         )
         self.backlash = params.backlash.width if params.backlash.enabled else None
+        #: +1: eq. 5 as printed; -1: the physical convention (the translational part negated)
+        self.sign = SIGNS[params.mesh.sign_convention]
 
     # --- eqs. 2-6 and 19-26 ------------------------------------------------------------
     def angles(self, q: np.ndarray) -> tuple[float, float]:
@@ -66,7 +69,7 @@ class ReferenceModel:
         if self.model == "torsional":
             return float(rot)
         alpha, psi = self.angles(q)
-        return float((x2 - x1) * math.sin(alpha - psi) + (y2 - y1) * math.cos(alpha - psi) + rot)
+        return float(self.sign * ((x2 - x1) * math.sin(alpha - psi) + (y2 - y1) * math.cos(alpha - psi)) + rot)
 
     def gradient(self, q: np.ndarray) -> np.ndarray:
         """∂δ/∂q from eqs. 19-26 (new), 31-36 (previous) or 37-38 (torsional)."""
@@ -75,8 +78,9 @@ class ReferenceModel:
             return np.array([0.0, 0.0, r1, 0.0, 0.0, r2])
         alpha, psi = self.angles(q)
         sp, cp = math.sin(alpha - psi), math.cos(alpha - psi)
+        s = self.sign
         if self.model == "previous":
-            return np.array([-sp, -cp, r1, sp, cp, r2])
+            return np.array([-s * sp, -s * cp, r1, s * sp, s * cp, r2])
         x1, y1, _, x2, y2, _ = q
         cx, cy = x2 - x1 + self.d, y2 - y1
         dd2 = cx * cx + cy * cy
@@ -91,7 +95,7 @@ class ReferenceModel:
         g_y1 = -cp + bracket * (a_y1 - p_y1)  # eq. 20
         g_x2 = sp + bracket * (-a_x1 + p_x1)  # eq. 21
         g_y2 = cp + bracket * (-a_y1 + p_y1)  # eq. 22
-        return np.array([g_x1, g_y1, r1, g_x2, g_y2, r2])  # eq. 23
+        return np.array([s * g_x1, s * g_y1, r1, s * g_x2, s * g_y2, r2])  # eq. 23
 
     def contact_ratio(self, q: np.ndarray) -> float:
         """Eq. 6 with the current d' and α (new model) or d and α0."""

@@ -75,12 +75,18 @@ class Settings:
         return Settings(dt=dt, duration=0.08, window=0.03, show_progress=show_progress)
 
 
+def paper_params() -> Parameters:
+    """Table 1 with eq. 5 as printed (``mesh.sign_convention: paper``): the figures are drawn in
+    the paper's sign so that they compare with its plots (docs/model.md explains the physical one)."""
+    return default_params().with_overrides({"mesh.sign_convention": "paper"})
+
+
 @dataclass
 class RunCache:
     """Simulates each distinct (model, overrides) case once, at the settings' step."""
 
     settings: Settings
-    base: Parameters = field(default_factory=default_params)
+    base: Parameters = field(default_factory=paper_params)
     _runs: dict[tuple[str, Overrides], SampleBlock] = field(default_factory=dict)
 
     def params(self, overrides: Overrides = ()) -> Parameters:
