@@ -199,3 +199,31 @@ def test_written_files_follow_the_umask(tmp_path: Path) -> None:
     finally:
         os.umask(old)
     assert {p.stat().st_mode & 0o777 for p in tmp_path.iterdir()} == {0o640}
+
+
+# -- sweeps (the fault paths themselves: test_sweep_faults.py) ----------------------------------
+
+SCENARIO = "name: s\nduration: 0.002\nbase: {base}\nruns:\n  - name: a\n    set: {{load.drive_torque: 10}}\n"
+
+
+@pytest.mark.parametrize(
+    ("base", "message"),
+    [(b"pinion:\n  mass: \xff\n", "is not UTF-8 text"), (b"gear_rig:\n  ros__parameters: null\n", "ros__parameters"),
+     (None, "is a folder")],
+)
+def test_a_sweep_with_a_bad_base_is_refused_before_any_run(tmp_path: Path, base: bytes | None, message: str) -> None:
+    if base is None:
+        (tmp_path / "base.yaml").mkdir()
+    else:
+        (tmp_path / "base.yaml").write_bytes(base)
+    scenario = tmp_path / "s.yaml"
+    scenario.write_text(SCENARIO.format(base="base.yaml"))
+    out = tmp_path / "runs"
+    refused(cli("sweep", str(scenario), "--out", str(out), "--workers", "1"), 2, message)
+    assert not out.exists()
+
+
+def test_a_sweep_to_process_local_memory_is_refused(tmp_path: Path) -> None:
+    scenario = tmp_path / "s.yaml"
+    scenario.write_text(SCENARIO.format(base="null"))
+    refused(cli("sweep", str(scenario), "--out", "memory://runs", "--workers", "2"), 2, "memory://")
