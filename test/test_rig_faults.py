@@ -75,13 +75,21 @@ def test_a_command_flood_is_counted_in_full(pairing: tuple[str, str], tmp_path: 
     try:
         assert client.wait_for(lambda r: len(r.diagnostics) >= 1, 60.0), log.read_text(errors="replace")
         client.wait_for_command_subscriber()
+        # one command first, until the rig has counted it: a reader matches a writer a moment
+        # after the writer matches the reader, and what arrives in between is not delivered
+        primed = time.monotonic()
+        while not client.wait_for(lambda r: bool(r.diagnostics) and sum(_counts(r.diagnostics[-1][1])) >= 1, 2.0):
+            assert time.monotonic() - primed < 30.0, "the rig never counted a command"
+            client.send_torque(20.0)
+        with client.lock:
+            before = sum(_counts(client.received.diagnostics[-1][1]))
         t0 = time.monotonic()
         for value in values:
             client.send_torque(value)
         sent = time.monotonic() - t0
 
         def counted(r: Any) -> bool:
-            return bool(r.diagnostics) and sum(_counts(r.diagnostics[-1][1])) >= N
+            return bool(r.diagnostics) and sum(_counts(r.diagnostics[-1][1])) >= before + N
 
         client.wait_for(counted, 30.0)
         with client.lock:
@@ -93,7 +101,7 @@ def test_a_command_flood_is_counted_in_full(pairing: tuple[str, str], tmp_path: 
             stop_rig(proc, 2.0)
     text = log.read_text(errors="replace")
     accepted, refused, superseded = _counts(last)
-    assert accepted + refused + superseded == N, (accepted, refused, superseded, f"sent in {sent:.2f} s")
+    assert accepted + refused + superseded == before + N, (accepted, refused, superseded, f"sent in {sent:.2f} s")
     assert refused == _invalid(values)
     assert status == 0, text
     warnings = [line for line in text.splitlines() if "refused" in line and line.startswith("[WARN]")]
@@ -104,7 +112,7 @@ def test_a_command_flood_is_counted_in_full(pairing: tuple[str, str], tmp_path: 
     held = [int(w.group(1)) if (w := re.search(r"(\d+) commands refused", line)) else 1 for line in warnings]
     assert sum(held) == refused
     stop = re.search(r"(\d+) commands accepted, (\d+) refused, (\d+) superseded", text)
-    assert stop is not None and sum(int(g) for g in stop.groups()) == N, text
+    assert stop is not None and sum(int(g) for g in stop.groups()) == before + N, text
 
 
 #: Soft bearings and a torque limit that lets a 5000 N m command through: the bearings give way
