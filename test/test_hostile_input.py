@@ -63,7 +63,7 @@ def test_a_config_that_is_a_folder_or_missing(tmp_path: Path) -> None:
     refused(cli("simulate", "--duration", "0.001", "--config", str(tmp_path), "--out", str(tmp_path / "x.csv")),
             2, "is a folder")
     refused(cli("simulate", "--duration", "0.001", "--config", str(tmp_path / "nope.yaml"),
-                "--out", str(tmp_path / "x.csv")), 2, "cannot read")
+                "--out", str(tmp_path / "x.csv")), 2, "does not exist")
 
 
 def test_a_params_file_applies_only_this_nodes_sections(tmp_path: Path) -> None:

@@ -95,7 +95,7 @@ def test_validation_names_the_key(overrides: dict, key: str, match: str) -> None
 
 
 def test_bad_files(tmp_path: Path) -> None:
-    with pytest.raises(ConfigError, match="cannot read"):
+    with pytest.raises(ConfigError, match="does not exist"):
         load_params(tmp_path / "missing.yaml")
     bad = tmp_path / "bad.yaml"
     bad.write_text("pinion: [1, 2\n")

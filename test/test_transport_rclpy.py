@@ -133,7 +133,7 @@ def _run_cli(*args: str, timeout: float = 60.0) -> subprocess.CompletedProcess[s
 @pytest.mark.parametrize("backend", ["rclpy", "dds"])
 def test_ros_args_errors_are_one_line(backend: str, ros_args: list[str], message: str) -> None:
     if backend == "dds" and "Couldn't parse" in message:
-        message = "cannot read a ROS 2 params file"
+        message = "does not exist (expected a ROS 2 params file)"
     result = _run_cli("--backend", backend, "--duration", "1", "--ros-args", *ros_args)
     assert result.returncode == 2, result.stderr
     lines = result.stderr.strip().splitlines()

@@ -83,9 +83,15 @@ def check_rerun(text: str | None) -> None:
         target = Path(mode.target)
         if target.is_dir():
             raise ConfigError("--rerun", f"{target} is a folder, not a file name")
-        existing = next((p for p in (target.parent, *target.parent.parents) if p.exists()), Path("."))
-        if not existing.is_dir() or not os.access(existing, os.W_OK | os.X_OK):
-            raise ConfigError("--rerun", f"{target}: cannot create it under {existing} (not a writable folder)")
+        check_creatable(target.parent, "--rerun")
+
+
+def check_creatable(folder: Path, option: str) -> None:
+    """Refuse a folder that cannot be created or written: its nearest existing ancestor (or the
+    folder itself) must be a writable folder."""
+    existing = next((p for p in (folder, *folder.parents) if p.exists()), Path("."))
+    if not existing.is_dir() or not os.access(existing, os.W_OK | os.X_OK):
+        raise ConfigError(option, f"{folder}: cannot write under {existing} (not a writable folder)")
 
 
 def split_ros_args(argv: Sequence[str]) -> tuple[list[str], list[str]]:
@@ -131,6 +137,7 @@ __all__ = [
     "PROG",
     "add_config_options",
     "add_rerun_option",
+    "check_creatable",
     "check_output",
     "check_rerun",
     "check_writable_folder",

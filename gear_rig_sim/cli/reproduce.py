@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 from pathlib import Path
 
+from gear_rig_sim.cli.options import check_creatable
 from gear_rig_sim.errors import ConfigError
 
 
@@ -40,9 +40,7 @@ def reproduce_command(args: argparse.Namespace) -> int:
     out: Path = args.out
     if out.exists() and not out.is_dir():
         raise ConfigError("--out", f"{out} is a file; reproduce writes its figures into a folder")
-    existing = next((p for p in (out, *out.parents) if p.exists()), Path("."))
-    if not os.access(existing, os.W_OK | os.X_OK):
-        raise ConfigError("--out", f"{out}: cannot write under {existing} (not a writable folder)")
+    check_creatable(out, "--out")
     if args.doc is not None and not args.doc.is_file():
         raise ConfigError("--doc", f"{args.doc}: no such file")
     settings = rp.Settings.quick(dt, not args.quiet) if args.quick else rp.Settings(dt=dt, show_progress=not args.quiet)

@@ -593,17 +593,26 @@ def load_yaml(text: str, source: str) -> Any:
         raise ConfigError(source, f"not valid YAML ({' '.join(str(exc).split())})") from None
 
 
-def read_text(path: str | Path, what: str) -> str:
-    """The UTF-8 text of ``path``; a ConfigError naming the file if it cannot be read as such."""
+def read_text(path: str | Path, what: str, max_bytes: int | None = None) -> str:
+    """The UTF-8 text of ``path`` (at most ``max_bytes`` long); a ConfigError naming the file if
+    it cannot be read as such (missing, a folder, not a regular file, too large, not UTF-8)."""
     path = Path(path)
-    if path.is_dir():
-        raise ConfigError(str(path), f"is a folder, not {what}")
     try:
+        if path.is_dir():
+            raise ConfigError(str(path), f"is a folder, not {what}")
+        if not path.exists():
+            raise ConfigError(str(path), f"does not exist (expected {what})")
+        if not path.is_file():
+            raise ConfigError(str(path), f"is not a regular file, not {what}")
+        if max_bytes is not None and path.stat().st_size > max_bytes:
+            raise ConfigError(str(path), f"is too large for {what} ({path.stat().st_size} bytes; at most {max_bytes})")
         return path.read_text(encoding="utf-8")
     except UnicodeDecodeError as exc:
         raise ConfigError(str(path), f"is not UTF-8 text (byte {exc.start}): not {what}") from None
     except OSError as exc:
-        raise ConfigError(str(path), f"cannot read {what} ({exc.strerror})") from None
+        raise ConfigError(str(path), f"cannot read {what} ({exc.strerror or exc})") from None
+    except ValueError as exc:  # a NUL byte in the name
+        raise ConfigError(str(path), f"not a usable file name ({exc})") from None
 
 
 def _node_pattern(key: str) -> re.Pattern[str]:
@@ -649,19 +658,22 @@ def read_yaml(path: str | Path, node_path: str = DEFAULT_NODE_PATH) -> dict[str,
     ROS 2 params file, of which only the sections for ``node_path`` apply (rcl's rules; a file
     with none for it is an error, not a silent run on the defaults)."""
     source = str(path)
-    tree = load_yaml(read_text(path, "a parameter file"), source)
+    return yaml_values(load_yaml(read_text(path, "a parameter file"), source), source, node_path)
+
+
+def yaml_values(tree: Any, source: str, node_path: str = DEFAULT_NODE_PATH) -> dict[str, Any]:
+    """The dotted names of a parsed parameter file (see :func:`read_yaml`)."""
     if tree is None:
         return {}
     if not isinstance(tree, Mapping):
         raise ConfigError(source, "a parameter file must hold a mapping of names to values")
     if not is_params_file(tree):
         return flatten(tree)
-    values = params_file_values(tree, node_path, source)
-    if not values and not any(_node_pattern(str(key)).match(node_path) for key in tree):
+    if not any(_node_pattern(str(key)).match(node_path) for key in tree):
         sections = ", ".join(str(key) for key in tree)
         raise ConfigError(source, f"no section of this ROS 2 params file applies to the node {node_path} "
                                   f"(sections: {sections}); use {node_path.rsplit('/', 1)[-1]}: or /**:")
-    return values
+    return params_file_values(tree, node_path, source)
 
 
 def parse_overrides(items: Iterable[str]) -> dict[str, Any]:

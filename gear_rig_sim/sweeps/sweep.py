@@ -59,11 +59,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
-import yaml
-
 from gear_rig_sim.errors import ConfigError, DatasetError
 from gear_rig_sim.interrupts import interrupt, stop_on_signals
-from gear_rig_sim.model.params import MAX_YAML_DEPTH, Yaml12Loader, YamlTooDeep
+from gear_rig_sim.model.params import MAX_YAML_DEPTH, load_yaml, read_text
 from gear_rig_sim.progress import ProgressBar
 from gear_rig_sim.sweeps.executors import Executor, check_executor, make_executor, shares_process
 from gear_rig_sim.sweeps.lock import OutputLock
@@ -149,48 +147,28 @@ def _check_tree(tree: Any, key: str, subject: str, params: bool) -> None:
             stack.extend((child, depth + 1) for child in node)
 
 
-def _yaml_file(path: Path, key: str, subject: str, limit: int, params: bool = False) -> Any:
-    """The YAML tree of a small UTF-8 file; any other file is a ConfigError (``key``: problem)."""
+def _yaml_file(path: Path, key: str, what: str, limit: int, params: bool = False) -> Any:
+    """The YAML tree of a small UTF-8 file (:func:`gear_rig_sim.model.params.read_text` and
+    ``load_yaml``), bounded in nesting and size; any other file is a ConfigError (``key``: problem)."""
     try:
-        if path.is_dir():
-            raise ConfigError(key, f"{subject} is a folder, not a file")
-        if not path.exists():
-            raise ConfigError(key, f"{subject} does not exist")
-        if not path.is_file():
-            raise ConfigError(key, f"{subject} is not a regular file")
-        size = path.stat().st_size
-        if size > limit:
-            raise ConfigError(key, f"{subject} is too large ({size} bytes; at most {limit})")
-        data = path.read_bytes()
-    except OSError as exc:
-        raise ConfigError(key, f"cannot read {subject} ({exc.strerror or exc})") from None
-    except ValueError as exc:  # a NUL byte in the name
-        raise ConfigError(key, f"{subject}: not a usable file name ({exc})") from None
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ConfigError(key, f"{subject} is not UTF-8 text (invalid byte at offset {exc.start})") from None
-    try:
-        tree = yaml.load(text, Loader=Yaml12Loader)
-    except (YamlTooDeep, RecursionError):
-        raise ConfigError(key, f"{subject} is nested too deeply (more than {MAX_DEPTH} levels)") from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(key, f"{subject} is not valid YAML ({' '.join(str(exc).split())})") from None
-    _check_tree(tree, key, subject, params)
+        tree = load_yaml(read_text(path, what, limit), str(path))
+    except ConfigError as exc:
+        raise ConfigError(key, exc.problem if key == str(path) else str(exc)) from None
+    _check_tree(tree, key, f"{what} {path}", params)
     return tree
 
 
 def _check_base(base: Path, key: str) -> None:
     """The base parameter file must read as parameters with known names (values are checked per
     run, with the run's overrides)."""
-    from gear_rig_sim.model.params import check_names, read_yaml
+    from gear_rig_sim.model.params import check_names, yaml_values
 
     subject = f"the base parameter file {base}"
-    tree = _yaml_file(base, key, subject, MAX_BASE_BYTES, params=True)
+    tree = _yaml_file(base, key, "the base parameter file", MAX_BASE_BYTES, params=True)
     if tree is not None and not isinstance(tree, Mapping):
         raise ConfigError(key, f"{subject} must hold a mapping of names to values")
     try:
-        check_names(read_yaml(base), f"in {base}")
+        check_names(yaml_values(tree, str(base)), f"in {base}")
     except ConfigError as exc:
         raise ConfigError(key, str(exc)) from None
     except Exception as exc:  # noqa: BLE001 - the reader's own failures, said in one line
@@ -228,7 +206,7 @@ def load_scenario(path: str | Path) -> Scenario:
             deeply nested, or malformed (the message names the file and the key).
     """
     path = Path(path)
-    tree = _yaml_file(path, str(path), "the scenario file", MAX_SCENARIO_BYTES)
+    tree = _yaml_file(path, str(path), "a scenario file", MAX_SCENARIO_BYTES)
     if not isinstance(tree, Mapping):
         raise ConfigError(str(path), "a scenario file must hold a mapping")
     unknown = set(map(str, tree)) - _SCENARIO_KEYS
