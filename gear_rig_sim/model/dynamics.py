@@ -130,8 +130,11 @@ def _block_inverse(a, b, c, e):  # type: ignore[no-untyped-def]
 
 
 @inline_kernel
-def _solve_block(inv_a, inv_s, b, c, r0, r1, r2):  # type: ignore[no-untyped-def]
-    """Solve [[a, 0, b], [0, a, c], [b, c, e]] x = r with the factors of :func:`_block_inverse`."""
+def _solve_block(eccentric, inv_a, inv_s, b, c, r0, r1, r2):  # type: ignore[no-untyped-def]
+    """Solve [[a, 0, b], [0, a, c], [b, c, e]] x = r with the factors of :func:`_block_inverse`;
+    a wheel that is not ``eccentric`` (b = c = 0) skips the products with zero (same result)."""
+    if not eccentric:
+        return r0 * inv_a, r1 * inv_a, r2 * inv_s
     x2 = (r2 - (b * r0 + c * r1) * inv_a) * inv_s
     return (r0 - b * x2) * inv_a, (r1 - c * x2) * inv_a, x2
 
@@ -217,13 +220,15 @@ def _choose_part(model, mesh, fault, left, restart, split, q, theta1_lo, u0, v, 
     dphase = (h * v[2] + 0.5 * h * h * a[2]) * cycles_per_rad
     margin = 2.0 * abs(dphase) + CONTACT_RATIO_DRIFT
     m_start = m_end = m_p
-    if m_p <= 0.0 or abs(phase0 - (m_p - 1.0)) < margin or min(phase0, 1.0 - phase0) < margin:
+    # Far from both changes of contact the part cannot cross one (crossing_fraction would say 1).
+    near = m_p <= 0.0 or abs(phase0 - (m_p - 1.0)) < margin or min(phase0, 1.0 - phase0) < margin
+    if near:
         if m_p <= 0.0:
             m_start = _contact_ratio_at(model, mesh, q, v, a, u0, 0.0)
         m_end = _contact_ratio_at(model, mesh, q, v, a, u0, h)
         if not (math.isfinite(m_start) and math.isfinite(m_end)):
             return BAD_GEOMETRY, 0.0, 0.0, 0.0, False
-    frac, moving = crossing_fraction(phase0, dphase, m_start - 1.0, m_end - 1.0) if split else (1.0, False)
+    frac, moving = crossing_fraction(phase0, dphase, m_start - 1.0, m_end - 1.0) if split and near else (1.0, False)
     if SPLIT_MARGIN < frac < 1.0 - SPLIT_MARGIN:
         b0, b1 = (m_start - 1.0, m_end - 1.0) if moving else ((1.0, 1.0) if dphase > 0.0 else (0.0, 0.0))
         frac = _switch_point(
@@ -291,8 +296,8 @@ def _tangent(wheel1, wheel2, theta1, theta2, gdt, bdt2, gx, gy, whole_step, whol
     else:
         ia1, is1 = _block_inverse(m1 + gdt * c1 + bdt2 * k1, b1, cc1, j1 + gdt * ct1)
         ia2, is2 = _block_inverse(m2 + gdt * c2 + bdt2 * k2, b2, cc2, j2 + gdt * ct2)
-    z0, z1, z2 = _solve_block(ia1, is1, b1, cc1, -gx, -gy, r1)
-    z3, z4, z5 = _solve_block(ia2, is2, b2, cc2, gx, gy, r2)
+    z0, z1, z2 = _solve_block(e1 != 0.0, ia1, is1, b1, cc1, -gx, -gy, r1)
+    z3, z4, z5 = _solve_block(e2 != 0.0, ia2, is2, b2, cc2, gx, gy, r2)
     gz = -gx * z0 - gy * z1 + r1 * z2 + gx * z3 + gy * z4 + r2 * z5
     return (ia1, is1, b1, cc1, ia2, is2, b2, cc2), (s1, co1, s2, co2), (z0, z1, z2, z3, z4, z5), gz
 
@@ -356,17 +361,28 @@ def _newton(  # type: ignore[no-untyped-def]
         else:
             force = km * delta + cm * ddelta  # mesh force k_m δ + c_m δ̇, N
         # Residuals of eqs. 13-18; δ,x1 = -gx, δ,y1 = -gy.
-        res0 = m1 * (a0 - e1 * (a2 * s1 + vt1 * vt1 * co1)) + c1 * vx1 + k1 * qx1 - force * gx
-        res1 = m1 * (a1 + e1 * (a2 * co1 - vt1 * vt1 * s1)) + c1 * vy1 + k1 * qy1 - force * gy
-        res2 = j1 * a2 - m1 * e1 * (a0 * s1 - a1 * co1) + ct1 * vt1 + force * r1 - torque
-        res3 = m2 * (a3 - e2 * (a5 * s2 + vt2 * vt2 * co2)) + c2 * vx2 + k2 * qx2 + force * gx
-        res4 = m2 * (a4 + e2 * (a5 * co2 - vt2 * vt2 * s2)) + c2 * vy2 + k2 * qy2 + force * gy
-        res5 = j2 * a5 - m2 * e2 * (a3 * s2 - a4 * co2) + ct2 * vt2 + force * r2
+        # (A wheel without eccentricity, ε = 0, skips the products with zero: same result.)
+        if e1 != 0.0:
+            res0 = m1 * (a0 - e1 * (a2 * s1 + vt1 * vt1 * co1)) + c1 * vx1 + k1 * qx1 - force * gx
+            res1 = m1 * (a1 + e1 * (a2 * co1 - vt1 * vt1 * s1)) + c1 * vy1 + k1 * qy1 - force * gy
+            res2 = j1 * a2 - m1 * e1 * (a0 * s1 - a1 * co1) + ct1 * vt1 + force * r1 - torque
+        else:
+            res0 = m1 * a0 + c1 * vx1 + k1 * qx1 - force * gx
+            res1 = m1 * a1 + c1 * vy1 + k1 * qy1 - force * gy
+            res2 = j1 * a2 + ct1 * vt1 + force * r1 - torque
+        if e2 != 0.0:
+            res3 = m2 * (a3 - e2 * (a5 * s2 + vt2 * vt2 * co2)) + c2 * vx2 + k2 * qx2 + force * gx
+            res4 = m2 * (a4 + e2 * (a5 * co2 - vt2 * vt2 * s2)) + c2 * vy2 + k2 * qy2 + force * gy
+            res5 = j2 * a5 - m2 * e2 * (a3 * s2 - a4 * co2) + ct2 * vt2 + force * r2
+        else:
+            res3 = m2 * a3 + c2 * vx2 + k2 * qx2 + force * gx
+            res4 = m2 * a4 + c2 * vy2 + k2 * qy2 + force * gy
+            res5 = j2 * a5 + ct2 * vt2 + force * r2
         if brake != 0.0:  # Q2 = T_b tanh(-θ̇2/BRAKE_SPEED): the brake's generalized force on θ2 (eq. 11)
             res5 -= brake * math.tanh(-vt2 / BRAKE_SPEED)
         # Newton correction Δa = -J⁻¹ res = D⁻¹g (mesh_gain gᵀ D⁻¹res) - D⁻¹res.
-        y0, y1, y2 = _solve_block(ia1, is1, b1, cc1, res0, res1, res2)
-        y3, y4, y5 = _solve_block(ia2, is2, b2, cc2, res3, res4, res5)
+        y0, y1, y2 = _solve_block(e1 != 0.0, ia1, is1, b1, cc1, res0, res1, res2)
+        y3, y4, y5 = _solve_block(e2 != 0.0, ia2, is2, b2, cc2, res3, res4, res5)
         along_g = mesh_gain * (-gx * y0 - gy * y1 + r1 * y2 + gx * y3 + gy * y4 + r2 * y5)
         d0, d1, d2 = along_g * z0 - y0, along_g * z1 - y1, along_g * z2 - y2
         d3, d4, d5 = along_g * z3 - y3, along_g * z4 - y4, along_g * z5 - y5
