@@ -94,6 +94,10 @@ def tree_ns_per_step(tree: str, cache: str, seconds: float, repeats: int) -> lis
     return [float(line) for line in out.stdout.split()]
 
 
+#: Repeats per process of ``--baseline``: many short ones, so some fall between other jobs' bursts.
+REPEATS_PER_ROUND = 8
+
+
 def compare_with(revision: str, seconds: float, rounds: int) -> None:
     """Median ns/step of the ``new`` model here and at ``revision``, alternating processes."""
     root = Path(__file__).resolve().parents[1]
@@ -112,13 +116,15 @@ def compare_with(revision: str, seconds: float, rounds: int) -> None:
             tree_ns_per_step(tree, cache, 0.01, 1)  # compile once, outside the timing
         for _ in range(rounds):
             for name, (tree, cache) in trees.items():
-                times[name] += tree_ns_per_step(tree, cache, seconds, 3)
-    print(f"new model, {rounds} alternating rounds x 3 repeats of {seconds} s simulated, median ns/step:")
+                times[name] += tree_ns_per_step(tree, cache, seconds, REPEATS_PER_ROUND)
+    print(f"new model, {rounds} alternating rounds x {REPEATS_PER_ROUND} repeats of {seconds} s simulated, ns/step:")
     medians = {name: statistics.median(values) for name, values in times.items()}
     for name, values in times.items():
         print(f"  {name:<24} median {medians[name]:7.1f}  (min {min(values):.1f}, max {max(values):.1f})")
     before, after = medians[f"baseline {revision}"], medians["this tree"]
-    print(f"  this tree / baseline: {after / before:.3f} ({'faster' if after < before else 'slower'})")
+    lowest = min(times["this tree"]) / min(times[f"baseline {revision}"])
+    print(f"  this tree / baseline: {after / before:.3f} of the median, {lowest:.3f} of the minimum "
+          f"({'faster' if after < before else 'slower'}; the minimum is the least disturbed by other jobs)")
 
 
 def reference_ns_per_step(model: str, steps: int) -> float:
@@ -140,7 +146,7 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=5, help="alternating rounds of --baseline")
     args = parser.parse_args()
     if args.baseline:
-        compare_with(args.baseline, max(args.seconds, 0.2), args.rounds)
+        compare_with(args.baseline, args.seconds, args.rounds)
     dt = default_params().integrator.dt
     print(f"dt = {dt:g} s, {args.repeats} x {args.seconds} s simulated per model, best repeat")
     print(f"{'model':<10} {'ns/step':>9} {'real-time factor':>17} {'Newton it/step':>15} "

@@ -57,9 +57,11 @@ def faulty_mesh_stiffness(phase, cycle, m_p, k_one, k_two, tooth, teeth, reducti
         reduction: stiffness reduction r of the faulty pair, in [0, 1).
         error: profile error e of the faulty flank, m.
     """
-    whole = math.floor(phase)
+    whole = np.floor(phase)
     phase -= whole
-    j = (cycle + whole - tooth) % teeth  # 0: the faulty tooth entered in this cycle
+    j = cycle + whole - tooth
+    j -= teeth * np.floor(j / teeth)  # j mod teeth (exact for whole numbers; no fmod call)
+    # j = 0: the faulty tooth entered in this cycle
     if phase < m_p - 1.0:
         share, present = 0.5 * k_two, j == 0.0 or j == 1.0
         total = k_two

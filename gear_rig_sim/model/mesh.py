@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from gear_rig_sim.model._jit import inline_kernel
 
 TWO_PI = 2.0 * math.pi
@@ -29,9 +31,9 @@ def mesh_phase(theta1_hi, theta1_lo, cycles_per_rad):  # type: ignore[no-untyped
     """
     scale = cycles_per_rad
     p = theta1_hi * scale
-    p -= math.floor(p)
+    p -= np.floor(p)
     p += theta1_lo * scale
-    return p - math.floor(p)
+    return p - np.floor(p)
 
 
 @inline_kernel
@@ -40,10 +42,10 @@ def mesh_cycle(theta1_hi, theta1_lo, cycles_per_rad):  # type: ignore[no-untyped
     in it, in [0, 1), of θ1 = hi + lo (rad); the phase equals :func:`mesh_phase`'s."""
     scale = cycles_per_rad
     p = theta1_hi * scale
-    n = math.floor(p)
+    n = np.floor(p)
     p -= n
     p += theta1_lo * scale
-    whole = math.floor(p)
+    whole = np.floor(p)
     return n + whole, p - whole
 
 
@@ -63,7 +65,7 @@ def mesh_stiffness(phase, m_p, k_one, k_two):  # type: ignore[no-untyped-def]
 def phase_at(phase0, dphase):  # type: ignore[no-untyped-def]
     """The phase (in [0, 1)) reached from ``phase0`` after ``dphase`` cycles."""
     p = phase0 + dphase
-    return p - math.floor(p)
+    return p - np.floor(p)
 
 
 @inline_kernel

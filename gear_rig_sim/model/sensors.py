@@ -27,6 +27,7 @@ import math
 
 import numpy as np
 
+from gear_rig_sim.model._jit import kernel
 from gear_rig_sim.model.background import BackgroundSource
 from gear_rig_sim.model.channels import INDEX
 from gear_rig_sim.model.housing import HousingSensor
@@ -36,6 +37,11 @@ ACCEL_ROWS: tuple[int, ...] = tuple(INDEX[name] for name in ("accel_x", "accel_y
 HOUSING_ROWS: tuple[int, ...] = (INDEX["accel_housing_x"], INDEX["accel_housing_y"])
 #: Every accelerometer row: the pinion sensor's and the housing's.
 ACCELEROMETER_ROWS: tuple[int, ...] = (*ACCEL_ROWS, *HOUSING_ROWS)
+#: The same rows as slices (each group is consecutive in the channel table): views, not copies.
+ACCEL_SLICE = slice(ACCEL_ROWS[0], ACCEL_ROWS[-1] + 1)
+HOUSING_SLICE = slice(HOUSING_ROWS[0], HOUSING_ROWS[-1] + 1)
+for _rows, _cut in ((ACCEL_ROWS, ACCEL_SLICE), (HOUSING_ROWS, HOUSING_SLICE)):
+    assert _rows == tuple(range(_cut.start, _cut.stop)), "a sensor's rows must be consecutive"
 #: Group delay of the anti-alias filter, output samples.
 FILTER_DELAY = 14
 #: Cut-off of the anti-alias filter, as a fraction of the output sample rate.
@@ -49,6 +55,28 @@ def anti_alias_taps(oversampling: int) -> np.ndarray:
     taps = np.sinc(2.0 * CUTOFF / oversampling * k) * np.blackman(length)
     normalized: np.ndarray = taps / taps.sum()
     return normalized
+
+
+@kernel
+def decimating_fir(signal, taps, step, out):  # type: ignore[no-untyped-def]
+    """``out[r, j] = Σ_k taps[k] signal[r, j·step + k]``: the FIR (``taps`` time-reversed) at
+    every ``step``-th position of each row, i.e. filtering and decimation in one pass, only the
+    kept samples computed. The sum runs in four interleaved partial sums, so consecutive adds
+    do not wait on each other."""
+    n_taps = taps.size
+    whole = n_taps - n_taps % 4
+    for r in range(signal.shape[0]):
+        for j in range(out.shape[1]):
+            base = j * step
+            s0 = s1 = s2 = s3 = 0.0
+            for k in range(0, whole, 4):
+                s0 += taps[k] * signal[r, base + k]
+                s1 += taps[k + 1] * signal[r, base + k + 1]
+                s2 += taps[k + 2] * signal[r, base + k + 2]
+                s3 += taps[k + 3] * signal[r, base + k + 3]
+            for k in range(whole, n_taps):
+                s0 += taps[k] * signal[r, base + k]
+            out[r, j] = (s0 + s1) + (s2 + s3)
 
 
 class SensorChain:
@@ -86,19 +114,18 @@ class SensorChain:
         """
         if raw.shape[1] == 0:
             return raw[:, :0].copy()
-        housing = list(HOUSING_ROWS)
         if self._housing is not None:
-            raw[housing] = self._housing.accelerations(
+            raw[HOUSING_SLICE] = self._housing.accelerations(
                 raw[INDEX["x1"]], raw[INDEX["dx1"]], raw[INDEX["y1"]], raw[INDEX["dy1"]]
             )
         else:
-            raw[housing] = 0.0
+            raw[HOUSING_SLICE] = 0.0
         if self._background is not None:
             self._background.add(raw)
         if self.noise_sigma > 0.0:
             n = raw.shape[1]
-            raw[list(ACCEL_ROWS)] += self.noise_sigma * self._rng.standard_normal((n, len(ACCEL_ROWS))).T
-            raw[housing] += self.noise_sigma * self._housing_rng.standard_normal((n, len(housing))).T
+            raw[ACCEL_SLICE] += self.noise_sigma * self._rng.standard_normal((n, len(ACCEL_ROWS))).T
+            raw[HOUSING_SLICE] += self.noise_sigma * self._housing_rng.standard_normal((n, len(HOUSING_ROWS))).T
         if self._taps is None:
             out = raw
         else:
@@ -117,8 +144,9 @@ class SensorChain:
             self._history = np.repeat(accel[:, :1], width, axis=1)
         joined = np.concatenate([self._history, accel], axis=1)
         self._history = joined[:, joined.shape[1] - width :].copy()
-        windows = np.lib.stride_tricks.sliding_window_view(joined, self._taps.size, axis=1)
-        return windows[:, :: self.oversampling, :] @ self._taps  # type: ignore[no-any-return]
+        out = np.empty((accel.shape[0], -(-accel.shape[1] // self.oversampling)))
+        decimating_fir(joined, self._taps, self.oversampling, out)
+        return out
 
     def _tachometer(self, out: np.ndarray) -> None:
         if out.shape[1] == 0:
