@@ -10,6 +10,10 @@ Usage: ``python bench/bench_factory.py [--runs 100] [--workers 2] [--channels al
    (healthy, crack 25/50/75 %, chip 30 %; loads 15-45 N m; seeds) with ``--workers``
    processes; runs per minute, and the time 1000 such runs would take at that rate.
 
+``--baseline REV`` runs the same sweep with the package of git revision REV too (unpacked by
+``git archive``, its own numba cache), the two trees alternating ``--rounds`` times, and prints
+the runs per minute of each and their ratio: the before/after under the same machine drift.
+
 Target (issue 17): 1000 runs in at most 3 minutes on 2 cores (333 runs per minute).
 """
 
@@ -17,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import resource
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -109,11 +114,49 @@ def scenario(runs: int, channels: str, folder: Path) -> Path:
     return path
 
 
+def sweep_rate(tree: Path, path: Path, out: Path, workers: int) -> float:
+    """Runs per minute of ``gear-rig-sim sweep`` of ``path`` with the package in ``tree``."""
+    start = time.perf_counter()
+    done = subprocess.run(
+        [sys.executable, "-m", "gear_rig_sim.cli", "sweep", str(path), "--out", str(out), "--workers", str(workers)],
+        cwd=tree, capture_output=True, text=True, check=False,
+    )
+    wall = time.perf_counter() - start
+    if done.returncode != 0:
+        raise RuntimeError(f"the sweep of {tree} failed:\n{done.stderr}")
+    return len(list(out.glob("*.mcap"))) / wall * 60.0
+
+
+def compare_with(revision: str, path: Path, folder: Path, workers: int, rounds: int) -> None:
+    """The sweep's runs per minute here and at ``revision``, alternating."""
+    base = folder / "baseline"
+    base.mkdir()
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", revision, "gear_rig_sim"],
+                             capture_output=True, check=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(base)], input=archive, check=True)
+    trees = {f"baseline {revision}": base, "this tree": ROOT}
+    warm = folder / "warm.yaml"
+    warm.write_text(path.read_text().replace("duration: 1.0", "duration: 0.02"))
+    for name, tree in trees.items():  # compile (or load) each tree's kernels outside the timing
+        sweep_rate(tree, warm, folder / f"warm-{name.split()[0]}", workers)
+    rates: dict[str, list[float]] = {name: [] for name in trees}
+    for k in range(rounds):
+        for name, tree in trees.items():
+            rates[name].append(sweep_rate(tree, path, folder / f"{name.split()[0]}-{k}", workers))
+    print(f"same sweep, {rounds} alternating rounds, runs per minute:")
+    for name, values in rates.items():
+        print(f"  {name:<24} median {statistics.median(values):6.1f}  ({', '.join(f'{v:.0f}' for v in values)})")
+    ratio = statistics.median(rates["this tree"]) / statistics.median(rates[f"baseline {revision}"])
+    print(f"  this tree / baseline: {ratio:.2f}x the runs per minute")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=100, help="about this many runs (a whole grid)")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--channels", default="all", help="output.channels of the runs (all, contract, names)")
+    parser.add_argument("--baseline", metavar="REV", help="also run the sweep with the package of git revision REV")
+    parser.add_argument("--rounds", type=int, default=3, help="alternating rounds of --baseline")
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
@@ -122,20 +165,14 @@ def main(argv: list[str] | None = None) -> int:
         for name, value in stages.items():
             print(f"  {name:26s} {value:7.3f}")
         path = scenario(args.runs, args.channels, folder)
-        start = time.perf_counter()
-        done = subprocess.run(
-            [sys.executable, "-m", "gear_rig_sim.cli", "sweep", str(path), "--out", str(folder / "out"),
-             "--workers", str(args.workers)], cwd=ROOT, capture_output=True, text=True, check=False,
-        )
-        wall = time.perf_counter() - start
-        if done.returncode != 0:
-            print(done.stderr)
-            return 1
+        if args.baseline:
+            compare_with(args.baseline, path, folder, args.workers, args.rounds)
+        rate = sweep_rate(ROOT, path, folder / "out", args.workers)
         count = len(list((folder / "out").glob("*.mcap")))
-        rate = count / wall * 60.0
-        print(f"gear-rig-sim sweep: {count} runs in {wall:.1f} s with {args.workers} workers: "
-              f"{rate:.0f} runs per minute")
-        print(f"1000 runs at that rate: {1000 / rate:.1f} min (target <= 3 min, 333 runs per minute)")
+        print(f"gear-rig-sim sweep: {count} runs with {args.workers} workers: {rate:.0f} runs per minute "
+              "(start-up of the pool included)")
+        print(f"1000 runs at that rate: {1000 / rate:.1f} min; target <= 3 min (333 runs per minute): "
+              f"{'met' if rate >= 1000 / 3 else 'NOT met'}")
     return 0
 
 

@@ -2,20 +2,23 @@
 
     .venv/bin/python bench/bench_model.py [--seconds S] [--repeats N] [--baseline REV]
 
-For each model at the default dt = 1e-6 s: ns per Newmark step (best of N repeats of S
-simulated seconds, steady running after a 0.05 s warm-up) and the real-time factor; then the
+For each model at the default dt = 1e-6 s: ns per Newmark step (best and median of N repeats
+of S simulated seconds, steady running after a 0.05 s warm-up, the output samples included)
+against the target of issue 17 (60 ns/step for ``new``, median) and the real-time factor; then the
 JIT start-up in fresh processes (cold: empty numba cache; warm: the cache just written); then
 the slow NumPy reference of the same step (gear_rig_sim.paper.reference) as the in-run baseline.
 
-``--baseline REV`` also compares the kernel with the one of git revision REV (any layout of the
-package since the first release): the two trees run in alternating fresh processes, each with a
-numba cache of its own, and the median ns/step of each is printed with their ratio.
+``--baseline REV`` also compares the kernel with the one of git revision REV (the package
+layout of model/ since the architecture sweep): both trees are loaded in one process (the
+baseline renamed), bursts of each alternate, and the median of the pair-by-pair ratios is
+printed (the drift of this shared machine cancels within a pair).
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import re
 import statistics
 import subprocess
 import sys
@@ -41,11 +44,12 @@ print(time.perf_counter() - t0)
 """
 
 
-def kernel_ns_per_step(model: str, seconds: float, repeats: int) -> tuple[float, float]:
+def kernel_ns_per_step(model: str, seconds: float, repeats: int) -> tuple[float, float, float]:
+    """(best, median) ns per step of ``repeats`` runs of ``seconds`` s, and Newton iterations per step."""
     params = default_params()
     sim = Simulator(params, model)
     sim.run(0.05)
-    best = float("inf")
+    times = []
     iters0 = sim.iterations
     steps_total = 0
     for _ in range(repeats):
@@ -54,8 +58,8 @@ def kernel_ns_per_step(model: str, seconds: float, repeats: int) -> tuple[float,
         elapsed = time.perf_counter() - start
         steps = len(block) * params.decimation
         steps_total += steps
-        best = min(best, elapsed / steps)
-    return best * 1e9, (sim.iterations - iters0) / steps_total
+        times.append(elapsed / steps * 1e9)
+    return min(times), statistics.median(times), (sim.iterations - iters0) / steps_total
 
 
 def startup_seconds(cache_dir: str) -> float:
@@ -64,67 +68,63 @@ def startup_seconds(cache_dir: str) -> float:
     return float(out.stdout.strip().splitlines()[-1])
 
 
-#: Run in a fresh process with one tree on sys.path: ns per step of each repeat, one per line.
-TREE_PROBE = """
-import sys, time
-sys.path.insert(0, sys.argv[1])
-try:
-    from gear_rig_sim.model.params import default_params
-    from gear_rig_sim.model.simulator import Simulator
-except ImportError:  # the flat layout of the first releases
-    from gear_rig_sim.params import default_params
-    from gear_rig_sim.simulator import Simulator
-seconds, repeats = float(sys.argv[2]), int(sys.argv[3])
-params = default_params()
-sim = Simulator(params, "new")
-sim.run(0.05)
-for _ in range(repeats):
-    start = time.perf_counter()
-    n = len(sim.run(seconds))
-    print((time.perf_counter() - start) / (n * params.decimation) * 1e9)
+#: Issue 17's target for the ``new`` model at the defaults, ns per Newmark step (median).
+TARGET_NS = 60.0
+
+#: Run in one fresh process holding both trees (the baseline renamed gear_rig_sim_baseline): for
+#: each pair, ns per step of a burst of each, the order alternating; one pair per line.
+PAIRED_PROBE = """
+import importlib, sys, time
+sys.path[:0] = [sys.argv[1], sys.argv[2]]
+sims = []
+for package in ("gear_rig_sim_baseline", "gear_rig_sim"):
+    overrides = dict(item.split("=", 1) for item in sys.argv[5:])
+    params = importlib.import_module(package + ".model.params").load_params(None, overrides)
+    sim = importlib.import_module(package + ".model.simulator").Simulator(params, "new")
+    sim.run(0.05)
+    sims.append((sim, params.decimation))
+seconds, pairs = float(sys.argv[3]), int(sys.argv[4])
+for k in range(pairs):
+    row = [0.0, 0.0]
+    for i in ((0, 1) if k % 2 == 0 else (1, 0)):
+        sim, decimation = sims[i]
+        start = time.perf_counter()
+        n = len(sim.run(seconds))
+        row[i] = (time.perf_counter() - start) / (n * decimation) * 1e9
+    print(*row)
 """
 
 
-def tree_ns_per_step(tree: str, cache: str, seconds: float, repeats: int) -> list[float]:
-    env = dict(os.environ, NUMBA_CACHE_DIR=cache)
-    out = subprocess.run(
-        [sys.executable, "-c", TREE_PROBE, tree, str(seconds), str(repeats)],
-        env=env, capture_output=True, text=True, check=True,
-    )
-    return [float(line) for line in out.stdout.split()]
+def compare_with(revision: str, seconds: float, pairs: int, overrides: list[str]) -> None:
+    """The ``new`` model's ns/step here and at ``revision`` in one process, burst against burst.
 
-
-#: Repeats per process of ``--baseline``: many short ones, so some fall between other jobs' bursts.
-REPEATS_PER_ROUND = 8
-
-
-def compare_with(revision: str, seconds: float, rounds: int) -> None:
-    """Median ns/step of the ``new`` model here and at ``revision``, alternating processes."""
+    The machine's speed drifts by up to 2x within a minute (other jobs, CPU steal); two bursts
+    a few milliseconds apart see the same speed, so the ratio of each pair cancels the drift and
+    its median is the before/after figure.
+    """
     root = Path(__file__).resolve().parents[1]
     with tempfile.TemporaryDirectory() as scratch:
-        base = Path(scratch) / "baseline"
-        base.mkdir()
         archive = subprocess.run(["git", "-C", str(root), "archive", revision, "gear_rig_sim"],
                                  capture_output=True, check=True).stdout
-        subprocess.run(["tar", "-x", "-C", str(base)], input=archive, check=True)
-        trees = {
-            f"baseline {revision}": (str(base), f"{scratch}/cache-base"),
-            "this tree": (str(root), f"{scratch}/cache"),
-        }
-        times: dict[str, list[float]] = {name: [] for name in trees}
-        for tree, cache in trees.values():
-            tree_ns_per_step(tree, cache, 0.01, 1)  # compile once, outside the timing
-        for _ in range(rounds):
-            for name, (tree, cache) in trees.items():
-                times[name] += tree_ns_per_step(tree, cache, seconds, REPEATS_PER_ROUND)
-    print(f"new model, {rounds} alternating rounds x {REPEATS_PER_ROUND} repeats of {seconds} s simulated, ns/step:")
-    medians = {name: statistics.median(values) for name, values in times.items()}
-    for name, values in times.items():
-        print(f"  {name:<24} median {medians[name]:7.1f}  (min {min(values):.1f}, max {max(values):.1f})")
-    before, after = medians[f"baseline {revision}"], medians["this tree"]
-    lowest = min(times["this tree"]) / min(times[f"baseline {revision}"])
-    print(f"  this tree / baseline: {after / before:.3f} of the median, {lowest:.3f} of the minimum "
-          f"({'faster' if after < before else 'slower'}; the minimum is the least disturbed by other jobs)")
+        subprocess.run(["tar", "-x", "-C", scratch], input=archive, check=True)
+        base = Path(scratch) / "gear_rig_sim_baseline"
+        (Path(scratch) / "gear_rig_sim").rename(base)
+        for source in base.rglob("*.py"):
+            source.write_text(re.sub(r"\bgear_rig_sim\b", "gear_rig_sim_baseline", source.read_text()))
+        out = subprocess.run(
+            [sys.executable, "-c", PAIRED_PROBE, scratch, str(root), str(seconds), str(pairs), *overrides],
+            capture_output=True, text=True, check=True,
+        )
+    rows = [tuple(float(x) for x in line.split()) for line in out.stdout.splitlines()]
+    before, after = [r[0] for r in rows], [r[1] for r in rows]
+    ratios = sorted(b / a for a, b in rows)
+    quartiles = statistics.quantiles(ratios, n=4)
+    setting = " ".join(overrides) or "the defaults"
+    print(f"new model at {setting}, {pairs} pairs of {seconds} s bursts in one process, ns/step (median, min):")
+    print(f"  baseline {revision:<15} {statistics.median(before):7.1f} {min(before):7.1f}")
+    print(f"  this tree {'':<14} {statistics.median(after):7.1f} {min(after):7.1f}")
+    print(f"  this tree / baseline, pair by pair: median {statistics.median(ratios):.3f} "
+          f"(quartiles {quartiles[0]:.3f}-{quartiles[2]:.3f})")
 
 
 def reference_ns_per_step(model: str, steps: int) -> float:
@@ -143,18 +143,24 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--reference-steps", type=int, default=300)
     parser.add_argument("--baseline", metavar="REV", help="also compare with the kernel of git revision REV")
-    parser.add_argument("--rounds", type=int, default=5, help="alternating rounds of --baseline")
+    parser.add_argument("--pairs", type=int, default=60, help="burst pairs of --baseline")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="parameter overrides of the --baseline comparison (e.g. fault.type=crack)")
     args = parser.parse_args()
     if args.baseline:
-        compare_with(args.baseline, args.seconds, args.rounds)
+        compare_with(args.baseline, args.seconds, args.pairs, args.set)
     dt = default_params().integrator.dt
     print(f"dt = {dt:g} s, {args.repeats} x {args.seconds} s simulated per model, best repeat")
-    print(f"{'model':<10} {'ns/step':>9} {'real-time factor':>17} {'Newton it/step':>15} "
+    print(f"{'model':<10} {'ns/step':>9} {'median':>8} {'real-time factor':>17} {'Newton it/step':>15} "
           f"{'reference ns/step':>18} {'speed-up':>9}")
+    medians = {}
     for model in ("new", "previous", "torsional"):
-        ns, iters = kernel_ns_per_step(model, args.seconds, args.repeats)
+        ns, medians[model], iters = kernel_ns_per_step(model, args.seconds, args.repeats)
         ref_ns = reference_ns_per_step(model, args.reference_steps)
-        print(f"{model:<10} {ns:9.1f} {dt * 1e9 / ns:17.1f} {iters:15.3f} {ref_ns:18.0f} {ref_ns / ns:9.0f}")
+        print(f"{model:<10} {ns:9.1f} {medians[model]:8.1f} {dt * 1e9 / ns:17.1f} {iters:15.3f} {ref_ns:18.0f} "
+              f"{ref_ns / ns:9.0f}")
+    print(f"target (issue 17): new model <= {TARGET_NS:g} ns/step (median): {medians['new']:.1f} -> "
+          f"{'met' if medians['new'] <= TARGET_NS else 'NOT met'}")
     with tempfile.TemporaryDirectory() as cache:
         cold = startup_seconds(cache)
         warm = startup_seconds(cache)
