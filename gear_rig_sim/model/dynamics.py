@@ -589,8 +589,9 @@ def _sensor_acceleration(st, rs, out, col, interval):  # type: ignore[no-untyped
 
 
 @inline_kernel
-def write_sample(st, c, model, out, col, t, interval):  # type: ignore[no-untyped-def]
-    """Write the output channels of the current state into column ``col`` of ``out``; the
+def write_motion(st, c, out, col, t, interval):  # type: ignore[no-untyped-def]
+    """Write the time, q, q̇ and the accelerometer rows of the current state into column
+    ``col`` of ``out`` (the rows the sensor stage needs at every internal sample); the
     accelerometer's is the mean over the ``interval`` (s) since the last sample."""
     out[OUT_T, col] = t
     for i in range(6):
@@ -598,13 +599,21 @@ def write_sample(st, c, model, out, col, t, interval):  # type: ignore[no-untype
         out[OUT_V + i, col] = st[S_V + i]
     out[OUT_Q + 2, col] = st[2] + st[S_TH1_LO]
     out[OUT_Q + 5, col] = st[5] + st[S_TH2_LO]
+    _sensor_acceleration(st, c[C_RS], out, col, interval)
+
+
+@inline_kernel
+def write_sample(st, c, model, out, col, t, interval):  # type: ignore[no-untyped-def]
+    """Write every kernel row of the current state into column ``col`` of ``out``: those of
+    :func:`write_motion`, then the mesh's (pressure angle, contact ratio, δ, k_m, force,
+    contact) and the drive's and brake's torques."""
+    write_motion(st, c, out, col, t, interval)
     delta, gx, gy, cos_a, sin_a, ell = mesh_geometry(
         model, st[0], st[1], st[3], st[4], st[S_U], c[C_D], c[C_RB], c[C_COSA0], c[C_SINA0], c[C_SIGN]
     )
     ddelta = (gx * (st[S_V + 3] - st[S_V]) + gy * (st[S_V + 4] - st[S_V + 1])
               + c[C_R1] * st[S_V + 2] + c[C_R2] * st[S_V + 5])
     km = st[S_KM]
-    _sensor_acceleration(st, c[C_RS], out, col, interval)
     out[OUT_ALPHA, col] = math.atan2(sin_a, cos_a)
     out[OUT_MP, col] = contact_ratio(ell, c[C_PATH], c[C_INV_PB])
     out[OUT_DELTA, col] = delta
@@ -625,8 +634,13 @@ def write_sample(st, c, model, out, col, t, interval):  # type: ignore[no-untype
 
 @kernel
 def advance(st, c, model, torque, n_samples, decimation, out, first_index, sample_period, scale,  # type: ignore[no-untyped-def]
-            fault_values, fault_slot):
+            fault_values, fault_slot, full_every):
     """Emit ``n_samples`` output samples, ``decimation`` Newmark steps apart.
+
+    Samples whose index k is a multiple of ``full_every`` get every kernel row
+    (:func:`write_sample`); the others only those of :func:`write_motion` (with the sensor
+    stage's oversampling R, ``full_every`` = R: the rows decimated without filtering are
+    needed only at the samples it keeps; 1: every row everywhere).
 
     Sample k holds the state at time (first_index + k) · sample_period, taken before the steps
     that follow it, so consecutive calls give contiguous blocks. The drive's torque (or speed
@@ -639,7 +653,10 @@ def advance(st, c, model, torque, n_samples, decimation, out, first_index, sampl
     modulated = scale.size > 0
     growing = fault_values.size > 0
     for k in range(n_samples):
-        write_sample(st, c, model, out, k, (first_index + k) * sample_period, decimation * dt)
+        if k % full_every == 0:
+            write_sample(st, c, model, out, k, (first_index + k) * sample_period, decimation * dt)
+        else:
+            write_motion(st, c, out, k, (first_index + k) * sample_period, decimation * dt)
         if growing:
             c[fault_slot] = fault_values[k]
         status = newmark_steps(st, c, model, torque, dt, decimation, scale[k] if modulated else 1.0)

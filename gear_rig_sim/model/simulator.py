@@ -380,7 +380,7 @@ class Simulator:
         severity, fault_values, slot = self._fault_schedule(n_samples * over, period)
         status, done = dyn.advance(
             self._state, self._constants, self._code, self._torque, n_samples * over,
-            self._decimation // over, raw, self._index * over, period, scale, fault_values, slot,
+            self._decimation // over, raw, self._index * over, period, scale, fault_values, slot, over,
         )
         raw[INDEX["fault_severity"]] = severity
         self._growth_events(self._index * self.sample_period, (self._index + n_samples) * self.sample_period)
