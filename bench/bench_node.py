@@ -43,10 +43,16 @@ from gear_rig_sim.model.channels import INDEX
 TICK = 0.01  # s, the default rig.tick_rate of 100 Hz
 
 
+#: Extra ``--set KEY=VALUE`` of every rig (``--set`` of this benchmark).
+EXTRA: list[str] = []
+
+
 def _session(side: str, client_kind: str, rate: float, seconds: float, tmp: Path) -> dict[str, Any]:
     """Run a rig on ``side`` at ``rate`` Hz output for ``seconds`` s of steady watching."""
     domain = unique_domain()
     args = ["--set", "initial.state=steady", "--set", f"output.sample_rate={rate}", "--duration", str(seconds + 60)]
+    for item in EXTRA:
+        args += ["--set", item]
     log = tmp / f"rig_{side}_{int(rate)}.log"
     proc = start_rig(domain, args, log, backend=side)
     client = make_client(client_kind, domain)
@@ -165,7 +171,10 @@ def main(argv: list[str] | None = None) -> int:
         help="CPU sessions per side, alternating (default %(default)s)")
     parser.add_argument("--rates", default="50000,100000,200000,500000", help="output sample rates to try, Hz")
     parser.add_argument("--latency-repeats", type=int, default=12)
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="a parameter of every rig (keep the channels the latency probe reads: dtheta1)")
     args = parser.parse_args(argv)
+    EXTRA[:] = args.set
     rates = [float(r) for r in args.rates.split(",")]
     sides = args.sides.split(",")
     cpu: dict[str, list[float]] = {side: [] for side in sides}

@@ -148,3 +148,34 @@ def test_from_fields_reads_any_struct_like_value() -> None:
 def test_type_hashes_are_rihs01() -> None:
     for msgtype in m.MESSAGE_TYPES:
         assert m.type_hash(msgtype).startswith("RIHS01_") and len(m.type_hash(msgtype)) == 71
+
+
+@pytest.mark.parametrize("n", [1, 37, 500])
+@pytest.mark.parametrize("rows", [None, (0, 15, 23)])
+def test_template_cdr_is_rosbags_byte_for_byte(n: int, rows: tuple[int, ...] | None) -> None:
+    """Every per-tick message serialized from its template (gear_rig_sim.ros.cdr) has the
+    bytes rosbags writes, over random values, block lengths and channel choices."""
+    from gear_rig_sim.model.params import default_params
+    from gear_rig_sim.ros import cdr
+    from gear_rig_sim.ros.schedule import MessageSchedule
+
+    schedule = MessageSchedule(default_params().with_overrides({"rig.publish_clock": True}))
+    schedule.rows = list(rows) if rows else None
+    rng = np.random.default_rng(n)
+    for t0 in (0.0, 12.345678901, 4000.5):
+        data = 1e3 * rng.standard_normal((N_CHANNELS, n))
+        data[0] = t0 + 2e-5 * np.arange(n)
+        messages = schedule.messages(data, 0)
+        assert {o.key for o in messages} >= {"signals", "accel", "accel_housing", "joint_states", "clock"}
+        for out in messages:
+            msgtype = m.TOPICS[out.key].msgtype
+            assert cdr.serialize(out.msg, msgtype) == bytes(m.TYPESTORE.serialize_cdr(out.msg, msgtype)), out.key
+
+
+def test_template_cdr_refuses_a_fixed_array_of_the_wrong_length() -> None:
+    from gear_rig_sim.ros import cdr
+
+    imu = m.imu_msg(0.5, 1.0, 2.0, 3.0)
+    imu.orientation_covariance = np.zeros(8)
+    with pytest.raises(ValueError, match="expected 9"):
+        cdr.serialize(imu, "sensor_msgs/msg/Imu")

@@ -53,6 +53,7 @@ from gear_rig_sim import __version__
 from gear_rig_sim.errors import RecorderError
 from gear_rig_sim.recording.mcapfile import ZSTD_LEVEL, McapFileWriter
 from gear_rig_sim.recording.rosbag2 import channel_metadata, offered_qos, serialized_metadata
+from gear_rig_sim.ros.cdr import serialize
 from gear_rig_sim.ros.messages import TYPESTORE
 from gear_rig_sim.worker import Worker, WorkerError
 
@@ -407,7 +408,7 @@ class Recorder:
 
     def _serialize_one(self, channel: Channel, message: object) -> bytes | memoryview:
         try:
-            data: bytes | memoryview = TYPESTORE.serialize_cdr(message, channel.msgtype)
+            data: bytes | memoryview = serialize(message, channel.msgtype)
         except Exception as exc:  # the serializer raises many kinds
             raise RecorderError(
                 f"{self.path}: cannot serialize a {type(message).__name__} as {channel.msgtype} "

@@ -27,6 +27,7 @@ import numpy as np
 from gear_rig_sim.model.channels import INDEX
 from gear_rig_sim.model.events import Event
 from gear_rig_sim.model.params import Parameters, signal_rows
+from gear_rig_sim.ros import cdr
 from gear_rig_sim.ros import messages as msgs
 
 
@@ -41,7 +42,7 @@ class Outgoing:
     @cached_property
     def cdr(self) -> bytes:
         """The message as CDR, serialized once for the transport and the recorder alike."""
-        return bytes(msgs.TYPESTORE.serialize_cdr(self.msg, msgs.TOPICS[self.key].msgtype))
+        return cdr.serialize(self.msg, msgs.TOPICS[self.key].msgtype)
 
 
 def stamp_ns(t: float) -> int:
