@@ -14,6 +14,7 @@ file (:func:`run_metadata`, :func:`parse_run_metadata`). Times are integer nanos
 
 from __future__ import annotations
 
+import functools
 import json
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any, Protocol
@@ -54,9 +55,19 @@ class RecordedTopic(Protocol):
     def qos(self) -> Sequence[Mapping[str, Any]]: ...
 
 
+#: libyaml's emitter where PyYAML was built with it (the same text, about 4x faster), else PyYAML's.
+_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+
+
 def dump_yaml(value: Any) -> str:
     """YAML in block style, keys in their given order (as rosbag2 writes its metadata)."""
-    return str(yaml.safe_dump(value, sort_keys=False, default_flow_style=False))
+    return str(yaml.dump(value, Dumper=_DUMPER, sort_keys=False, default_flow_style=False))
+
+
+@functools.lru_cache(maxsize=64)
+def _qos_yaml(profiles: str) -> str:
+    """The YAML of offered QoS profiles given as JSON (the same few for every channel and run)."""
+    return dump_yaml(json.loads(profiles))
 
 
 def offered_qos(reliability: str = "reliable", durability: str = "volatile") -> list[dict[str, Any]]:
@@ -82,7 +93,7 @@ def offered_qos(reliability: str = "reliable", durability: str = "volatile") -> 
 def channel_metadata(msgtype: str, qos: Sequence[Mapping[str, Any]]) -> dict[str, str]:
     """The metadata of an MCAP channel as rosbag2 writes it: offered QoS (YAML) and type hash."""
     return {
-        "offered_qos_profiles": dump_yaml([dict(p) for p in qos]),
+        "offered_qos_profiles": _qos_yaml(json.dumps([dict(p) for p in qos])),
         "topic_type_hash": TYPESTORE.hash_rihs01(msgtype),
     }
 
