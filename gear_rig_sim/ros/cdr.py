@@ -44,9 +44,14 @@ def _template(key: tuple[Any, ...], msg: Any, msgtype: str, tail: int = 0) -> by
     if found is None:
         if len(_templates) >= MAX_TEMPLATES:
             _templates.clear()
-        whole = bytes(TYPESTORE.serialize_cdr(msg, msgtype))
+        whole = _rosbags(msg, msgtype)
         found = _templates[key] = whole[: len(whole) - tail]
     return found
+
+
+def _rosbags(msg: Any, msgtype: str) -> bytes:
+    """The rosbags serializer's CDR (a shape without a template)."""
+    return bytes(TYPESTORE.serialize_cdr(msg, msgtype))
 
 
 def _doubles(values: Any, n: int) -> bytes:
@@ -75,7 +80,7 @@ def _imu(msg: Any) -> bytes:
 def _joint_state(msg: Any) -> bytes:
     n = len(msg.name)
     if n == 0 or not (len(msg.position) == len(msg.velocity) == len(msg.effort) == n):
-        return bytes(TYPESTORE.serialize_cdr(msg, "sensor_msgs/msg/JointState"))
+        return _rosbags(msg, "sensor_msgs/msg/JointState")
     buffer = bytearray(_template(("joints", msg.header.frame_id, tuple(msg.name)), msg, "sensor_msgs/msg/JointState"))
     stamp = msg.header.stamp
     _STAMP.pack_into(buffer, _HEADER_AT, stamp.sec, stamp.nanosec)
@@ -108,7 +113,7 @@ def serialize(msg: Any, msgtype: str) -> bytes:
         return _joint_state(msg)
     if msgtype == "rosgraph_msgs/msg/Clock":
         return _ENCAPSULATION + _STAMP.pack(msg.clock.sec, msg.clock.nanosec)
-    return bytes(TYPESTORE.serialize_cdr(msg, msgtype))
+    return _rosbags(msg, msgtype)
 
 
 __all__ = ["serialize"]

@@ -340,10 +340,12 @@ class Rig:
             sink.write_messages(outgoing)
 
     def _publish_block(self, block: SampleBlock, first: int) -> None:
+        outgoing = self._schedule.messages(block.data, first)  # in log-time order already
         events = self.sim.take_events()
-        outgoing = [*self._schedule.event_messages(events), *self._schedule.messages(block.data, first)]
-        self._publish(sorted(outgoing, key=lambda item: item.stamp))  # stable: a tick's order kept
-        self._last_event = events[-1] if events else self._last_event
+        if events:  # placed among the tick's messages by time (a stable sort keeps the tick's order)
+            outgoing = sorted([*self._schedule.event_messages(events), *outgoing], key=lambda item: item.stamp)
+            self._last_event = events[-1]
+        self._publish(outgoing)
         self._newest = block.data[:, -1]
         for sink in self._block_sinks:
             sink.write(block)
