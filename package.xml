@@ -10,8 +10,17 @@
   <license>Apache-2.0</license>
 
   <!-- Python 3.11-3.13 (setup.py python_requires): rerun-sdk 0.41 needs 3.11, ROS 2 Jazzy's
-       wheels stop at 3.13; scripts/test-pythons.sh tests each. -->
+       wheels stop at 3.13. Every distribution the package and its tests import is declared
+       here (test/test_colcon.py checks it against the imports): rosdep keys of the system
+       packages, and rosdep's "-pip" keys where a package comes only from PyPI. -->
+
+  <!-- ament_python builds with setuptools -->
+  <buildtool_depend>python3-setuptools</buildtool_depend>
+
+  <!-- ROS 2 -->
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>lifecycle_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
@@ -19,18 +28,34 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+
+  <!-- the model, the recordings, the views (setup.py install_requires and extras) -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-numba-pip</exec_depend>
-  <exec_depend>python3-mcap-pip</exec_depend>
+  <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-zstandard</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-mcap-pip</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-rerun-sdk-pip</exec_depend>
+  <exec_depend>python3-cyclonedds-pip</exec_depend>
+  <exec_depend>python3-dask</exec_depend>
+  <exec_depend>python3-distributed-pip</exec_depend>
+  <exec_depend>python3-fsspec-pip</exec_depend>
 
+  <!-- the tests (setup.py's test extra): pytest tiers, the linters as a ROS package runs them
+       (the pytest "linter" marker), the independent MCAP decoder, the S3 stand-in, the browser
+       driver, colcon itself -->
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-mypy</test_depend>
+  <test_depend>python3-ruff-pip</test_depend>
   <test_depend>python3-mcap-ros2-support-pip</test_depend>
-  <test_depend>ament_flake8</test_depend>
-  <test_depend>ament_pep257</test_depend>
+  <test_depend>python3-moto-pip</test_depend>
+  <test_depend>python3-s3fs-pip</test_depend>
+  <test_depend>python3-playwright-pip</test_depend>
+  <test_depend>python3-pil</test_depend>
+  <test_depend>python3-colcon-common-extensions</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -39,6 +39,7 @@ setup(
         "test": [
             "pytest>=8", "mypy>=1.10", "ruff>=0.17", "mcap-ros2-support>=0.5", "moto[server]>=5", "s3fs>=2024.1",
             "playwright>=1.40",  # drives Debian's Chromium in the web viewer test (test_viewer_web.py)
+            "colcon-common-extensions>=0.3",  # test_colcon.py builds and tests the package as a ROS user does
         ],
         # ROS 2 Jazzy from its Python wheels (CPython 3.10-3.13, manylinux x86_64): rclpy on
         # Fast DDS and the message packages the rig uses. colcon users get them from rosdep.
@@ -50,6 +51,7 @@ setup(
             "ros-jazzy-rcl-interfaces",
             "ros-jazzy-rmw-fastrtps-cpp",
             "ros-jazzy-rmw-implementation",
+            "ros-jazzy-ament-package",  # colcon's ament_python build (test_colcon.py)
         ],
         "dask": ["dask[distributed]>=2024.1", "fsspec>=2024.1"],
     },

@@ -14,7 +14,7 @@ Usage: ``python bench/bench_factory.py [--runs 100] [--workers 2] [--channels al
 ``git archive``, its own numba cache), the two trees alternating ``--rounds`` times, and prints
 the runs per minute of each and their ratio: the before/after under the same machine drift.
 
-Target (issue 17): 1000 runs in at most 3 minutes on 2 cores (333 runs per minute).
+Target: 1000 runs in at most 3 minutes on 2 cores (333 runs per minute).
 """
 
 from __future__ import annotations
@@ -31,12 +31,12 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from gear_rig_sim.messages.schedule import MessageSchedule
 from gear_rig_sim.model.channels import samples_in
-from gear_rig_sim.model.params import load_params
 from gear_rig_sim.model.simulator import Simulator
 from gear_rig_sim.recording.batch import BLOCK_SAMPLES, record_simulation
 from gear_rig_sim.recording.mcapfile import ZSTD_LEVEL
-from gear_rig_sim.ros.schedule import MessageSchedule
+from gear_rig_sim.ros.params_file import load_params
 
 FAULTS = {
     "healthy": {},

@@ -28,7 +28,7 @@ CASES: dict[str, dict[str, object]] = {
 }
 TIMER = r"""
 import json, sys, time
-from gear_rig_sim.model.params import load_params
+from gear_rig_sim.ros.params_file import load_params
 from gear_rig_sim.model.simulator import Simulator
 params = load_params(None, {"initial.state": "steady", **json.loads(sys.argv[1])})
 sim = Simulator(params)

@@ -4,9 +4,9 @@
 
 For each model at the default dt = 1e-6 s: ns per Newmark step (best and median of N repeats
 of S simulated seconds, steady running after a 0.05 s warm-up, the output samples included)
-against the target of issue 17 (60 ns/step for ``new``, median) and the real-time factor; then the
+against the performance target (60 ns/step for ``new``, median) and the real-time factor; then the
 JIT start-up in fresh processes (cold: empty numba cache; warm: the cache just written); then
-the slow NumPy reference of the same step (gear_rig_sim.paper.reference) as the in-run baseline.
+the slow NumPy reference of the same step (gear_rig_sim.model.reference) as the in-run baseline.
 
 ``--baseline REV`` also compares the kernel with the one of git revision REV (the package
 layout of model/ since the architecture sweep): both trees are loaded in one process (the
@@ -29,8 +29,8 @@ from pathlib import Path
 import numpy as np
 
 from gear_rig_sim.model.params import default_params
+from gear_rig_sim.model.reference import ReferenceModel, reference_initial, reference_step
 from gear_rig_sim.model.simulator import Simulator
-from gear_rig_sim.paper.reference import ReferenceModel, reference_initial, reference_step
 
 STARTUP = """
 import time
@@ -68,7 +68,7 @@ def startup_seconds(cache_dir: str) -> float:
     return float(out.stdout.strip().splitlines()[-1])
 
 
-#: Issue 17's target for the ``new`` model at the defaults, ns per Newmark step (median).
+#: The performance target for the ``new`` model at the defaults, ns per Newmark step (median).
 TARGET_NS = 60.0
 
 #: Run in one fresh process holding both trees (the baseline renamed gear_rig_sim_baseline): for
@@ -79,7 +79,7 @@ sys.path[:0] = [sys.argv[1], sys.argv[2]]
 sims = []
 for package in ("gear_rig_sim_baseline", "gear_rig_sim"):
     overrides = dict(item.split("=", 1) for item in sys.argv[5:])
-    params = importlib.import_module(package + ".model.params").load_params(None, overrides)
+    params = importlib.import_module(package + ".model.params").from_flat(overrides)
     sim = importlib.import_module(package + ".model.simulator").Simulator(params, "new")
     sim.run(0.05)
     sims.append((sim, params.decimation))
@@ -159,7 +159,7 @@ def main() -> None:
         ref_ns = reference_ns_per_step(model, args.reference_steps)
         print(f"{model:<10} {ns:9.1f} {medians[model]:8.1f} {dt * 1e9 / ns:17.1f} {iters:15.3f} {ref_ns:18.0f} "
               f"{ref_ns / ns:9.0f}")
-    print(f"target (issue 17): new model <= {TARGET_NS:g} ns/step (median): {medians['new']:.1f} -> "
+    print(f"target: new model <= {TARGET_NS:g} ns/step (median): {medians['new']:.1f} -> "
           f"{'met' if medians['new'] <= TARGET_NS else 'NOT met'}")
     with tempfile.TemporaryDirectory() as cache:
         cold = startup_seconds(cache)

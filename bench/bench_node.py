@@ -217,7 +217,7 @@ def main(argv: list[str] | None = None) -> int:
         )
     print("targets: rclpy CPU <= dds CPU; 500000 Hz sustained on both; latency < 2 ticks (20 ms)")
     shares = {side: statistics.median(cpu[side]) for side in sides}
-    print("target (issue 17): <= 10 % of one core at the defaults on both sides: "
+    print("target: <= 10 % of one core at the defaults on both sides: "
           + ", ".join(f"{side} {100 * share:.1f} %" for side, share in shares.items())
           + f" -> {'met' if max(shares.values()) <= 0.10 else 'NOT met'}")
     if "rclpy" in cpu and "dds" in cpu:

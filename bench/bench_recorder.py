@@ -148,7 +148,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"  {choice:28s} {size / args.seconds / 1e6:6.2f} MB per simulated second "
                   f"({size / sizes[choices[0]]:.3f} of {choices[0]})")
         smallest = min(sizes.values()) / sizes[choices[0]]
-        print(f"target (issue 17): a chosen subset writes a fraction of {choices[0]}: smallest {smallest:.3f} -> "
+        print(f"target: a chosen subset writes a fraction of {choices[0]}: smallest {smallest:.3f} -> "
               f"{'met' if smallest < 0.5 else 'NOT met'}")
     return 0
 

@@ -1,4 +1,5 @@
-"""SIGINT and SIGTERM as a request to stop, from the first instant of a command.
+"""SIGINT, SIGTERM and SIGHUP (a closed terminal or ssh session) as a request to stop, from
+the first instant of a command.
 
 Light on purpose (no numba, no middleware): the command line installs the handlers before it
 imports or starts anything heavy, and hands the request to the rig once the rig exists.
@@ -44,9 +45,13 @@ class StopRequest:
             target.request_stop()
 
 
+#: The signals that stop a command gracefully (its files finished, nothing lost).
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
 @contextmanager
 def stop_on_signals(on_signal: Callable[[], None]) -> Iterator[None]:
-    """SIGINT and SIGTERM call ``on_signal()`` (main thread only; restored afterwards)."""
+    """:data:`STOP_SIGNALS` call ``on_signal()`` (main thread only; restored afterwards)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -54,7 +59,7 @@ def stop_on_signals(on_signal: Callable[[], None]) -> Iterator[None]:
     def handler(signum: int, frame: FrameType | None) -> None:
         on_signal()
 
-    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+    previous = {sig: signal.signal(sig, handler) for sig in STOP_SIGNALS}
     try:
         yield
     finally:
@@ -67,4 +72,4 @@ def interrupt() -> NoReturn:
     raise KeyboardInterrupt
 
 
-__all__ = ["StopRequest", "Stoppable", "interrupt", "stop_on_signals"]
+__all__ = ["STOP_SIGNALS", "StopRequest", "Stoppable", "interrupt", "stop_on_signals"]

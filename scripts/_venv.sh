@@ -26,11 +26,6 @@ if ! "$PY" -c 'import sys; sys.exit(not (3, 11) <= sys.version_info[:2] <= (3, 1
 fi
 if [ ! -x "$VENV/bin/python" ] || [ "$(cat "$STAMP" 2>/dev/null)" != "$WANT" ]; then
   echo "gear_rig_sim: preparing the virtual environment in $VENV ..." >&2
-  # An environment from before the ROS wheels holds rclpy-intellisense, whose rclpy/*.py shadow
-  # the real rclpy: such an environment is made anew.
-  if [ -x "$VENV/bin/python" ] && "$VENV/bin/python" -m pip show -q rclpy-intellisense >/dev/null 2>&1; then
-    rm -rf "$VENV"
-  fi
   "$PY" -m venv "$VENV"
   pip_install --upgrade pip
   if ! pip_install -c "$ROOT/scripts/constraints.txt" -e "$ROOT[$EXTRAS,ros]"; then
@@ -40,4 +35,5 @@ if [ ! -x "$VENV/bin/python" ] || [ "$(cat "$STAMP" 2>/dev/null)" != "$WANT" ]; 
   echo "$WANT" > "$STAMP"
 fi
 export PATH="$VENV/bin:$PATH"
-# numba's on-disk cache lives beside the sources (__pycache__): a second run starts warm.
+# numba's on-disk cache (gear_rig_sim/model/_jit.py) is keyed on the model's sources, under
+# ${XDG_CACHE_HOME:-~/.cache}/gear_rig_sim: a second run starts warm.

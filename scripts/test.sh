@@ -1,7 +1,16 @@
 #!/usr/bin/env bash
-# The whole test suite, from a clean clone: bash scripts/test.sh [pytest args]
+# The whole test suite, from a clean clone: bash scripts/test.sh [--fast] [pytest args]
+# --fast: the quick loop while editing, without the slow, integration and linter tiers (setup.cfg).
 source "$(dirname "${BASH_SOURCE[0]}")/_venv.sh"
 cd "$ROOT"
+fast=0
+args=()
+for arg in "$@"; do
+  if [ "$arg" = "--fast" ]; then fast=1; else args+=("$arg"); fi
+done
+if [ "$fast" = 1 ]; then  # nothing to install: the browser test is in the integration tier
+  exec python -m pytest --durations=15 -m "not slow and not integration and not linter" ${args[@]+"${args[@]}"}
+fi
 # Debian's Chromium for the web viewer test (test/test_viewer_web.py), where it is missing and
 # this user can install packages; elsewhere that test is skipped and says why.
 if ! command -v chromium >/dev/null 2>&1 && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
@@ -10,4 +19,4 @@ if ! command -v chromium >/dev/null 2>&1 && [ "$(id -u)" = 0 ] && command -v apt
     || { apt-get update -q >/dev/null 2>&1 && apt-get install -y -q chromium >/dev/null 2>&1; }; } \
     || echo "gear_rig_sim: chromium did not install; the browser test will be skipped" >&2
 fi
-exec python -m pytest "$@"
+exec python -m pytest --durations=15 ${args[@]+"${args[@]}"}

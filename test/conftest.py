@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -21,3 +22,14 @@ _env = localhost_env(_domain)
 for _name in set(os.environ) - set(_env):
     del os.environ[_name]
 os.environ.update(_env)
+
+
+import pytest
+from cli_helpers import Done, run_cli
+
+
+@pytest.fixture
+def cli(capsys: pytest.CaptureFixture[str]) -> Callable[..., Done]:
+    """``gear-rig-sim ARGS`` in this process (:func:`cli_helpers.run_cli`). The command leaves the
+    working directory, the signal handlers and the root logger as it found them."""
+    return lambda *args: run_cli(capsys, *args)

@@ -8,10 +8,16 @@ test process itself), and nothing else, as a user would set them. Clients:
 - :class:`DdsClient`: a node on the project's Cyclone DDS side.
 
 Both record the rig's topics on a background thread, send commands and read the ROS graph.
+Both note the rig's own publication time of each ``/clock`` (the DDS source timestamp), so a
+test can set the rig's figures (lag, real-time factor) against what the rig did when, whatever
+the delivery delay or the client's backlog on a busy host. A client's readers may keep a deeper
+history than the topic's (``depth``): what a test then measures is what the rig published, not
+how fast this Python process took it in.
 """
 
 from __future__ import annotations
 
+import math
 import os
 import signal
 import subprocess
@@ -25,8 +31,8 @@ from typing import Any
 
 import numpy as np
 
-from gear_rig_sim.ros import messages as m
-from gear_rig_sim.ros.messages import TOPICS, TYPESTORE, TopicSpec
+from gear_rig_sim.messages import interface as m
+from gear_rig_sim.messages.interface import TOPICS, TYPESTORE, QosProfile, TopicSpec
 from gear_rig_sim.ros.transport.base import rclpy_available
 from gear_rig_sim.ros.transport.discovery import localhost_env
 
@@ -61,7 +67,7 @@ def start_rig(
     )
 
 
-def stop_rig(proc: subprocess.Popen[bytes], timeout: float = 15.0, signum: int = signal.SIGTERM) -> int:
+def stop_rig(proc: subprocess.Popen[bytes], timeout: float = 60.0, signum: int = signal.SIGTERM) -> int:
     """``signum`` (SIGTERM), then SIGKILL if it does not exit in ``timeout`` s; the exit status."""
     if proc.poll() is None:
         proc.send_signal(signum)
@@ -73,12 +79,29 @@ def stop_rig(proc: subprocess.Popen[bytes], timeout: float = 15.0, signum: int =
     return int(proc.returncode)
 
 
-def remote(key: str, node: str = m.NODE_NAME) -> TopicSpec:
+def remote(key: str, node: str = m.NODE_NAME, depth: int | None = None) -> TopicSpec:
     """The rig's topic as seen from another node (its name made absolute); ``node`` is the
-    rig's node path without the leading slash (``lab/gear_rig`` under ``__ns:=/lab``)."""
+    rig's node path without the leading slash (``lab/gear_rig`` under ``__ns:=/lab``); ``depth``:
+    a keep-last history at least that deep (history is no matched policy: it still matches)."""
     spec = TOPICS[key]
     name = spec.name.replace("~", f"/{node}", 1) if spec.name.startswith("~") else spec.name
-    return TopicSpec(name, spec.msgtype, spec.qos, spec.rate, spec.doc, spec.incoming)
+    qos = spec.qos
+    if depth is not None and not qos.keep_all and qos.depth < depth:
+        qos = QosProfile(depth, qos.reliable, qos.transient_local, qos.keep_all)
+    return TopicSpec(name, spec.msgtype, qos, spec.rate, spec.doc, spec.incoming)
+
+
+def wait_until(condition: Callable[[], bool], timeout: float, proc: subprocess.Popen[bytes] | None = None) -> bool:
+    """Poll ``condition()`` until true or ``timeout`` s (a deadline, not an expectation: the
+    tests give generous ones), or, with ``proc``, until that process has exited."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if condition():
+            return True
+        if proc is not None and proc.poll() is not None:
+            return condition()
+        time.sleep(0.02)
+    return condition()
 
 
 @dataclass
@@ -91,6 +114,15 @@ class Received:
     diagnostics: list[tuple[float, dict[str, str]]] = field(default_factory=list)
     statuses: list[tuple[float, int, str]] = field(default_factory=list)  #: the rig's (level, message)
     events: list[tuple[float, list[Any]]] = field(default_factory=list)  #: ~/events (model Event lists)
+    #: (the rig's publication time: the DDS source timestamp, Unix s; the /clock value, s)
+    clock_sources: list[tuple[float, float]] = field(default_factory=list)
+
+    def sim_time(self) -> float:
+        """The newest simulated time received: the last sample of ``~/signals``, else ``/clock``
+        (``-inf`` before any)."""
+        if self.signals:
+            return float(self.signals[-1][1][0, -1])
+        return self.clock[-1][1] if self.clock else -math.inf
 
 
 #: topic key -> Received attribute, for the topics a client records.
@@ -131,16 +163,17 @@ class _Recording:
         """How many subscriptions the client's ``~/torque_cmd`` publisher has matched."""
         raise NotImplementedError
 
-    def wait_for_command_subscriber(self, timeout: float = 20.0, settle: float = 0.5) -> None:
+    def wait_for_command_subscriber(self, timeout: float = 60.0, settle: float = 0.5) -> None:
         """Wait until the rig's ``~/torque_cmd`` subscription has matched the client's publisher,
-        then ``settle`` s more (the reader side matches the writer a moment later)."""
+        then ``settle`` s more (the reader side matches the writer a moment later: a test that
+        must not lose its first command sends a harmless one until the rig has counted it)."""
         end = time.monotonic() + timeout
         while self.command_subscribers() < 1:
             assert time.monotonic() < end, "the rig's ~/torque_cmd subscription never matched"
             time.sleep(0.05)
         time.sleep(settle)
 
-    def graph_of(self, node: str, topic: str, timeout: float = 20.0) -> dict[str, Any]:
+    def graph_of(self, node: str, topic: str, timeout: float = 60.0) -> dict[str, Any]:
         """The graph, once ``node`` is in it publishing ``topic`` (or after ``timeout`` s)."""
         end = time.monotonic() + timeout
         graph = self.graph()
@@ -149,15 +182,22 @@ class _Recording:
             graph = self.graph()
         return graph
 
-    def wait_for(self, predicate: Callable[[Received], bool], timeout: float) -> bool:
-        """Poll ``predicate(received)`` under the lock until true or ``timeout`` s."""
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
+    def wait_for(
+        self, predicate: Callable[[Received], bool], timeout: float, proc: subprocess.Popen[bytes] | None = None
+    ) -> bool:
+        """Poll ``predicate(received)`` under the lock until true or ``timeout`` s, or, with
+        ``proc``, until that process (the rig) has exited."""
+
+        def holds() -> bool:
             with self.lock:
-                if predicate(self.received):
-                    return True
-            time.sleep(0.02)
-        return False
+                return predicate(self.received)
+
+        return wait_until(holds, timeout, proc)
+
+    def note_source(self, source_ns: int, clock: float) -> None:
+        """The rig published ``/clock`` = ``clock`` at ``source_ns`` (its DDS source timestamp, ns)."""
+        with self.lock:
+            self.received.clock_sources.append((source_ns * 1e-9, clock))
 
 
 class DdsClient(_Recording):
@@ -165,28 +205,61 @@ class DdsClient(_Recording):
 
     kind = "dds"
 
-    def __init__(self, domain: int, rig: str = m.NODE_NAME, topics: Sequence[str] = RECORDED) -> None:
+    def __init__(
+        self, domain: int, rig: str = m.NODE_NAME, topics: Sequence[str] = RECORDED, depth: int | None = None
+    ) -> None:
         from gear_rig_sim.ros.transport.dds import DdsTransport
 
         super().__init__()
         self.transport = DdsTransport("gear_rig_test_client", ros_domain_id=domain)
         t = self.transport
         for key in topics:
-            t.create_subscription(remote(key, rig), self._handler(key))
+            t.create_subscription(remote(key, rig, depth), self._handler(key))
         self._commands = {key: t.create_publisher(remote(key, rig)) for key in COMMANDS}
         self._torque = self._commands["torque_cmd"]
-        self._thread = threading.Thread(target=t.spin, name="client-spin", daemon=True)
-        self._thread.start()
+        self._stop = threading.Event()
+        self._threads = [threading.Thread(target=t.spin, name="client-spin", daemon=True)]
+        if "clock" in topics:  # a plain reader beside the node's: the transport passes no sample info
+            self._threads.append(threading.Thread(
+                target=self._clock_sources, args=(remote("clock", rig, depth),), name="client-clock", daemon=True))
+        for thread in self._threads:
+            thread.start()
 
     def _handler(self, key: str) -> Callable[[Any], None]:
         return lambda msg: self.handle(key, msg)
 
-    def send(self, key: str, value: float) -> float:
+    def _clock_sources(self, spec: TopicSpec) -> None:
+        """Take ``/clock`` with its sample info (the source timestamps) until :meth:`close`."""
+        from cyclonedds.sub import DataReader
+        from cyclonedds.topic import Topic
+
+        from gear_rig_sim.ros.transport import dds
+
+        topic = Topic(self.transport.participant, dds.dds_topic_name(spec.name), dds.Clock)
+        reader = DataReader(self.transport.participant, topic, qos=dds.endpoint_qos(spec.qos, spec.msgtype))
+        while not self._stop.is_set():
+            samples = reader.take(N=256)
+            for sample in samples:
+                if sample.sample_info.valid_data:
+                    self.note_source(int(sample.sample_info.source_timestamp),
+                                     m.time_to_seconds(sample.clock))
+            if not samples:
+                time.sleep(0.005)
+
+    def send(self, key: str, value: float, timeout: float = 60.0) -> float:
         """Publish the command topic ``key`` (``torque_cmd``, ``speed_cmd``, ``load_cmd``); the
-        wall time (s, Unix) it was sent."""
-        sent = time.time()
-        self._commands[key].publish(m.float64_msg(value))
-        return sent
+        wall time (s, Unix) it was sent. A write the middleware refuses (a keep-all writer whose
+        reader has not acknowledged enough within its blocking time, on a busy host) sent nothing:
+        it is written again, for up to ``timeout`` s."""
+        handle = self._commands[key]
+        end = time.monotonic() + timeout
+        while True:
+            failures = handle.failures
+            sent = time.time()
+            handle.publish(m.float64_msg(value))
+            if handle.failures == failures:
+                return sent
+            assert time.monotonic() < end, f"the middleware refused every write of {key} for {timeout} s"
 
     def send_torque(self, value: float) -> float:
         """Publish ``~/torque_cmd``; the wall time (s, Unix) it was sent."""
@@ -232,8 +305,10 @@ class DdsClient(_Recording):
 
     def close(self) -> None:
         """Stop the spin thread and leave the domain."""
+        self._stop.set()
         self.transport.request_stop()
-        self._thread.join(5.0)
+        for thread in self._threads:
+            thread.join(5.0)
         self.transport.shutdown()
 
 
@@ -242,7 +317,9 @@ class RclpyClient(_Recording):
 
     kind = "rclpy"
 
-    def __init__(self, domain: int, rig: str = m.NODE_NAME, topics: Sequence[str] = RECORDED) -> None:
+    def __init__(
+        self, domain: int, rig: str = m.NODE_NAME, topics: Sequence[str] = RECORDED, depth: int | None = None
+    ) -> None:
         import rclpy
         from rclpy.context import Context
         from rclpy.executors import SingleThreadedExecutor
@@ -257,14 +334,18 @@ class RclpyClient(_Recording):
         rclpy.init(context=self.context, domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
         self.node = Node("gear_rig_test_client", context=self.context)
         for key in topics:
-            spec = remote(key, rig)
+            spec = remote(key, rig, depth)
 
-            def receive(data: bytes, key: str = key, msgtype: str = spec.msgtype) -> None:
+            # two parameters: rclpy then passes the message info (source and reception timestamps)
+            def receive(data: bytes, info: dict[str, int], key: str = key, msgtype: str = spec.msgtype) -> None:
                 if not data:  # Fast DDS hands over empty samples from a flooded Cyclone writer
                     with self.lock:
                         self.empty += 1
                     return
-                self.handle(key, TYPESTORE.deserialize_cdr(data, msgtype))
+                msg = TYPESTORE.deserialize_cdr(data, msgtype)
+                if key == "clock":
+                    self.note_source(int(info["source_timestamp"]), m.time_to_seconds(msg.clock))
+                self.handle(key, msg)
 
             self.node.create_subscription(message_class(spec.msgtype), spec.name, receive, ros_qos(spec.qos), raw=True)
         self._float64 = message_class("std_msgs/msg/Float64")
@@ -305,7 +386,7 @@ class RclpyClient(_Recording):
             nodes[f"{namespace.rstrip('/')}/{name}"] = {t: types[0] for t, types in topics}
         return nodes
 
-    def call(self, future: Any, timeout: float = 10.0) -> Any:
+    def call(self, future: Any, timeout: float = 60.0) -> Any:
         """Wait (while the executor thread spins) for a service future's result."""
         end = time.monotonic() + timeout
         while not future.done() and time.monotonic() < end:
@@ -318,7 +399,7 @@ class RclpyClient(_Recording):
         from rclpy.parameter_client import AsyncParameterClient
 
         client = AsyncParameterClient(self.node, node)
-        assert client.wait_for_services(timeout_sec=20.0), f"no parameter services of {node}"
+        assert client.wait_for_services(timeout_sec=60.0), f"no parameter services of {node}"
         return client
 
     def close(self) -> None:
@@ -331,9 +412,14 @@ class RclpyClient(_Recording):
         self.context.try_shutdown()
 
 
-def make_client(kind: str, domain: int, topics: Sequence[str] = RECORDED) -> DdsClient | RclpyClient:
-    """A client node of ``kind`` (``rclpy`` or ``dds``) recording ``topics`` (keys of :data:`RECORDED`)."""
-    return RclpyClient(domain, topics=topics) if kind == "rclpy" else DdsClient(domain, topics=topics)
+def make_client(
+    kind: str, domain: int, topics: Sequence[str] = RECORDED, depth: int | None = None
+) -> DdsClient | RclpyClient:
+    """A client node of ``kind`` (``rclpy`` or ``dds``) recording ``topics`` (keys of :data:`RECORDED`),
+    its readers keeping at least ``depth`` messages (default: each topic's own history)."""
+    if kind == "rclpy":
+        return RclpyClient(domain, topics=topics, depth=depth)
+    return DdsClient(domain, topics=topics, depth=depth)
 
 
 #: Whether the real-rclpy tests can run here (the ROS 2 Jazzy wheels installed).

@@ -7,10 +7,15 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 PACKAGE = Path(__file__).resolve().parents[1] / "gear_rig_sim"
 
-#: The subpackages, in the order of the data flow (DESIGN.md).
-SUBPACKAGES = ("model", "ros", "recording", "viewer", "sweeps", "diagnosis", "paper", "cli")
+#: The subpackages, in the order of the data flow (docs/architecture.md).
+SUBPACKAGES = ("model", "messages", "ros", "recording", "viewer", "sweeps", "diagnosis", "paper", "reports", "cli")
+#: The most lines a top-level module may have: beyond that it is a subsystem of its own, with a
+#: place in the data flow (a subpackage), not a shared utility.
+UTILITY_LINES = 300
 
 
 def _modules() -> dict[str, Path]:
@@ -79,11 +84,47 @@ def test_no_import_cycles_deferred_imports_included() -> None:
     assert "gear_rig_sim.model.simulator" in graph["gear_rig_sim.ros.rig"]
 
 
+def _top_level() -> dict[str, Path]:
+    """The modules beside the package's ``__init__``: ``gear_rig_sim.X`` -> its file."""
+    return {f"gear_rig_sim.{p.stem}": p for p in PACKAGE.glob("*.py") if p.name != "__init__.py"}
+
+
 def test_modules_live_in_the_data_flow_subpackages() -> None:
-    top = sorted(p.name for p in PACKAGE.iterdir() if p.suffix == ".py" and p.name != "__init__.py")
-    assert top == ["errors.py", "generated.py", "interrupts.py", "progress.py", "worker.py"]  # shared utilities only
+    """Every module is in a subpackage of :data:`SUBPACKAGES` (at any depth below it) or is a
+    top-level shared utility; every folder of modules is a package (an ``__init__``)."""
+    for path in PACKAGE.rglob("*.py"):
+        parts = path.relative_to(PACKAGE).parts
+        assert len(parts) == 1 or parts[0] in SUBPACKAGES, f"{path}: outside the data-flow subpackages"
+        for depth in range(1, len(parts)):
+            folder = PACKAGE.joinpath(*parts[:depth])
+            assert (folder / "__init__.py").is_file(), f"{path}: in a folder that is no package"
     for sub in SUBPACKAGES:
-        assert (PACKAGE / sub / "__init__.py").is_file(), sub
+        assert (PACKAGE / sub).is_dir(), sub
+
+
+def test_the_top_level_modules_are_small_shared_utilities() -> None:
+    """A top-level module imports nothing from the subpackages (only other top-level modules,
+    the standard library and third-party packages), is small, and is used by the package: what
+    belongs to one stage of the data flow lives in that stage's subpackage."""
+    modules = _modules()
+    graph = {name: _imports(path, modules) for name, path in modules.items()}
+    top = _top_level()
+    assert top, "no top-level modules: the rule checks nothing"
+    for name, path in top.items():
+        inside = graph[name] - {"gear_rig_sim"}
+        assert inside <= set(top), (name, sorted(inside - set(top)))
+        lines = len(path.read_text(encoding="utf-8").splitlines())
+        assert lines <= UTILITY_LINES, f"{name}: {lines} lines, a subsystem rather than a utility"
+        assert any(name in imported for other, imported in graph.items() if other != name), \
+            f"{name}: imported by no module of the package"
+
+
+def test_every_subpackage_says_what_it_holds() -> None:
+    """Each subpackage's ``__init__`` has a docstring (what the stage does; docs/architecture.md)."""
+    for sub in SUBPACKAGES:
+        tree = ast.parse((PACKAGE / sub / "__init__.py").read_text(encoding="utf-8"))
+        doc = ast.get_docstring(tree)
+        assert doc and len(doc.split()) >= 5, f"gear_rig_sim.{sub}: no docstring saying what it holds"
 
 
 def test_the_model_knows_no_middleware_file_format_or_viewer() -> None:
@@ -95,6 +136,7 @@ def test_the_model_knows_no_middleware_file_format_or_viewer() -> None:
             assert not outside, (name, outside)
 
 
+@pytest.mark.integration  # a fresh interpreter in a process of its own
 def test_help_imports_no_heavy_module() -> None:
     code = (
         "import sys\n"
@@ -127,6 +169,7 @@ def test_kernel_output_rows_are_the_channel_table() -> None:
     assert CHANNELS[dyn.N_OUT :] == ("accel_housing_x", "accel_housing_y", "fault_severity")  # not the kernel.s
 
 
+@pytest.mark.integration  # the interpreter without the JIT, in a process of its own
 def test_the_kernel_runs_as_plain_python_and_agrees(tmp_path: Path) -> None:
     """``NUMBA_DISABLE_JIT=1`` (coverage, debugging) runs the same kernels in the interpreter."""
     import os

@@ -12,9 +12,9 @@ import pytest
 
 from gear_rig_sim.model.channels import INDEX
 from gear_rig_sim.model.drive import DEFAULT_BANDWIDTH
-from gear_rig_sim.model.params import load_params
 from gear_rig_sim.model.simulator import Simulator, gear_signal_levels
 from gear_rig_sim.model.speed_fluctuation import SpeedFluctuation
+from gear_rig_sim.ros.params_file import load_params
 
 CLEAN = {"initial.state": "steady"}
 REALISTIC = Path(__file__).resolve().parents[1] / "config" / "realistic.yaml"

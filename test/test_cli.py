@@ -1,32 +1,37 @@
-"""The ``gear-rig-sim simulate`` command through a real process: outputs and every input error."""
+"""The ``gear-rig-sim simulate`` command: outputs and every input error, in this process
+(``main([...])``: its exit status, what it printed); the console script, the exit statuses and
+Ctrl-C through a real process (``integration``)."""
 
 from __future__ import annotations
 
+import shutil
+import signal
 import subprocess
 import sys
+import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_helpers import Done
 
 from gear_rig_sim.model.channels import CHANNELS
 from gear_rig_sim.model.params import default_params
 from gear_rig_sim.model.simulator import Simulator
 
 
-def cli(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "gear_rig_sim.cli", *args], capture_output=True, text=True, timeout=120
-    )
+def process(*args: str) -> subprocess.CompletedProcess[str]:
+    """``python -m gear_rig_sim.cli ARGS``: a real process."""
+    command = [sys.executable, "-m", "gear_rig_sim.cli", *args]
+    return subprocess.run(command, capture_output=True, text=True, timeout=120)
 
 
-def test_help_is_instant_and_lists_commands() -> None:
-    done = cli("--help")
-    assert done.returncode == 0 and "simulate" in done.stdout
+# -- outputs ---------------------------------------------------------------------------------
 
 
 @pytest.mark.parametrize("model", ["new", "previous", "torsional"])
-def test_simulate_csv_equals_the_simulator(tmp_path: Path, model: str) -> None:
+def test_simulate_csv_equals_the_simulator(tmp_path: Path, cli: Callable[..., Done], model: str) -> None:
     out = tmp_path / "run.csv"
     done = cli("simulate", "--model", model, "--duration", "0.004", "--set", "pinion.bearing_stiffness=5e6",
                "--out", str(out))
@@ -39,7 +44,7 @@ def test_simulate_csv_equals_the_simulator(tmp_path: Path, model: str) -> None:
     np.testing.assert_array_equal(data, expected.data)
 
 
-def test_simulate_npz_with_dt_and_rate(tmp_path: Path) -> None:
+def test_simulate_npz_with_dt_and_rate(tmp_path: Path, cli: Callable[..., Done]) -> None:
     out = tmp_path / "run.npz"
     done = cli("simulate", "--duration", "0.002", "--dt", "5e-7", "--sample-rate", "1e5", "--out", str(out))
     assert done.returncode == 0, done.stderr
@@ -48,6 +53,22 @@ def test_simulate_npz_with_dt_and_rate(tmp_path: Path) -> None:
         assert npz["t"].shape == (200,) and npz["t"][1] == pytest.approx(1e-5)
         assert '"integrator.dt": 5e-07' in str(npz["metadata"])
 
+
+def test_simulate_mcap_reads_back(tmp_path: Path, cli: Callable[..., Done]) -> None:
+    from gear_rig_sim.recording import dataset
+
+    out = tmp_path / "run.mcap"
+    done = cli("simulate", "--duration", "0.01", "--model", "previous", "--label", "case=demo", "--out", str(out))
+    assert done.returncode == 0, done.stderr
+    data = dataset.load(out)
+    expected = Simulator(default_params(), "previous").run(0.01)
+    np.testing.assert_array_equal(np.vstack([data.samples[name] for name in CHANNELS]), expected.data)
+    assert data.labels["case"] == "demo" and data.model == "previous"
+    done = cli("simulate", "--duration", "0.01", "--out", str(out))
+    assert done.returncode == 2 and "exists" in done.stderr
+
+
+# -- input errors ----------------------------------------------------------------------------
 
 BAD = [
     (["--set", "pinion.mass=-1"], "pinion.mass: must be positive"),
@@ -66,7 +87,9 @@ BAD = [
 
 
 @pytest.mark.parametrize(("extra", "message"), BAD)
-def test_bad_input_exits_2_with_one_line(tmp_path: Path, extra: list[str], message: str) -> None:
+def test_bad_input_exits_2_with_one_line(
+    tmp_path: Path, cli: Callable[..., Done], extra: list[str], message: str
+) -> None:
     out = tmp_path / "x.csv"
     done = cli("simulate", "--duration", "0.001", "--out", str(out), *extra)
     assert done.returncode == 2
@@ -75,7 +98,7 @@ def test_bad_input_exits_2_with_one_line(tmp_path: Path, extra: list[str], messa
     assert not out.exists()
 
 
-def test_bad_config_file_and_outputs(tmp_path: Path) -> None:
+def test_bad_config_file_and_outputs(tmp_path: Path, cli: Callable[..., Done]) -> None:
     cfg = tmp_path / "c.yaml"
     cfg.write_text("pinion:\n  mass: -0.1\n")
     done = cli("simulate", "--duration", "0.001", "--config", str(cfg), "--out", str(tmp_path / "a.csv"))
@@ -93,26 +116,12 @@ def test_bad_config_file_and_outputs(tmp_path: Path) -> None:
     assert kept.read_text() == "earlier results\n"
 
 
-def test_diverging_run_exits_1(tmp_path: Path) -> None:
+def test_diverging_run_exits_1(tmp_path: Path, cli: Callable[..., Done]) -> None:
     done = cli("simulate", "--duration", "0.05", "--set", "pinion.bearing_stiffness=1e3",  # eq. 5's sign pulls
                "--set", "gear.bearing_stiffness=1e3", "--set", "mesh.sign_convention=paper",  # d' down to R1+R2
                "--out", str(tmp_path / "a.csv"))
     assert done.returncode == 1 and "base radii" in done.stderr
     assert not (tmp_path / "a.csv").exists()
-
-
-def test_simulate_mcap_reads_back(tmp_path: Path) -> None:
-    from gear_rig_sim.recording import dataset
-
-    out = tmp_path / "run.mcap"
-    done = cli("simulate", "--duration", "0.01", "--model", "previous", "--label", "case=demo", "--out", str(out))
-    assert done.returncode == 0, done.stderr
-    data = dataset.load(out)
-    expected = Simulator(default_params(), "previous").run(0.01)
-    np.testing.assert_array_equal(np.vstack([data.samples[name] for name in CHANNELS]), expected.data)
-    assert data.labels["case"] == "demo" and data.model == "previous"
-    done = cli("simulate", "--duration", "0.01", "--out", str(out))
-    assert done.returncode == 2 and "exists" in done.stderr
 
 
 def test_rig_options_are_one_set() -> None:
@@ -129,10 +138,121 @@ def test_rig_options_are_one_set() -> None:
     assert vars(run).keys() - {"command"} == vars(node).keys()
 
 
-def test_run_validates_before_starting(tmp_path: Path) -> None:
+def test_run_validates_before_starting(cli: Callable[..., Done]) -> None:
     done = cli("run", "--backend", "dds", "--duration", "0", "--out-of-place")
     assert done.returncode == 2
     done = cli("run", "--backend", "dds", "--duration", "-1")
     assert done.returncode == 2 and "--duration" in done.stderr
     done = cli("run", "--backend", "dds", "--set", "pinion.mass=0", "--duration", "1")
     assert done.returncode == 2 and "pinion.mass: must be positive" in done.stderr
+    done = cli("run", "--backend", "dds", "--lifecycle", "--duration", "1")
+    assert done.returncode == 2 and "--lifecycle: a managed node needs the rclpy backend" in done.stderr
+
+
+# -- through a real process ------------------------------------------------------------------
+
+HEAVY = ("numba", "rerun", "cyclonedds", "rosbags", "rclpy", "matplotlib", "dask", "distributed", "mcap")
+
+
+@pytest.mark.integration
+def test_help_is_instant_and_lists_commands() -> None:
+    """The installed console script starts, and ``--help`` imports none of the heavy modules."""
+    script = shutil.which("gear-rig-sim", path=str(Path(sys.executable).parent))
+    command = [script] if script else ["-m", "gear_rig_sim.cli"]  # not installed: the module
+    done = subprocess.run([sys.executable, "-X", "importtime", *command, "--help"],
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0 and "simulate" in done.stdout and "reproduce" in done.stdout, done.stderr
+    imported = {line.rpartition("|")[2].strip().split(".")[0] for line in done.stderr.splitlines()}
+    assert "gear_rig_sim" in imported  # -X importtime's table was read
+    assert not imported & set(HEAVY), sorted(imported & set(HEAVY))
+
+
+@pytest.mark.integration
+def test_exit_statuses_through_a_real_process(tmp_path: Path) -> None:
+    """0 after a run; 2 and one line for bad input (argparse's usage errors too); 1 when the
+    simulation fails; never a traceback."""
+    done = process("simulate", "--duration", "0.002", "--out", str(tmp_path / "a.csv"))
+    assert done.returncode == 0 and done.stderr == "" and (tmp_path / "a.csv").is_file(), done.stderr
+    done = process("simulate", "--duration", "0.001", "--set", "pinion.mass=-1", "--out", str(tmp_path / "b.csv"))
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 2 and len(lines) == 1, done.stderr
+    assert lines[0].startswith("gear-rig-sim: error: pinion.mass: must be positive"), done.stderr
+    done = process("simulate", "--duration", "0.001")
+    assert done.returncode == 2 and "--out" in done.stderr and "Traceback" not in done.stderr
+    done = process("simulate", "--duration", "0.05", "--set", "pinion.bearing_stiffness=1e3",
+                   "--set", "gear.bearing_stiffness=1e3", "--set", "mesh.sign_convention=paper",
+                   "--out", str(tmp_path / "c.csv"))
+    assert done.returncode == 1 and done.stderr.startswith("gear-rig-sim: simulation failed:"), done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1 and not (tmp_path / "c.csv").exists()
+
+
+@pytest.mark.integration
+@pytest.mark.parametrize(
+    "signum", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP], ids=["SIGINT", "SIGTERM", "SIGHUP"]
+)
+def test_a_signal_ends_a_recording_with_130_and_a_complete_file(tmp_path: Path, signum: int) -> None:
+    from gear_rig_sim.recording import dataset
+
+    out = tmp_path / "long.mcap"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "gear_rig_sim.cli", "simulate", "--duration", "1000", "--quiet", "--out", str(out)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    try:
+        end = time.monotonic() + 60.0
+        while not (out.exists() and out.stat().st_size > 100_000):  # a chunk of samples is on disk
+            assert proc.poll() is None and time.monotonic() < end, proc.stderr.read() if proc.stderr else ""
+            time.sleep(0.02)
+        proc.send_signal(signum)
+        _, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err
+    ds = dataset.load(out)
+    assert ds.complete and 0 < len(ds) < 1000 * 50_000
+
+
+@pytest.mark.integration
+@pytest.mark.parametrize("suffix", [".csv", ".npz"])
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP], ids=["SIGTERM", "SIGHUP"])
+def test_a_signal_during_a_tabular_run_leaves_no_file(tmp_path: Path, suffix: str, signum: int) -> None:
+    """SIGTERM and SIGHUP end a CSV or NPZ run as Ctrl-C does: status 130, one line, neither
+    the file nor its hidden temporary (``.NAME.*.part``) left."""
+    out = tmp_path / f"long{suffix}"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "gear_rig_sim.cli", "simulate", "--duration", "30", "--quiet", "--out", str(out)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    try:
+        end = time.monotonic() + 60.0
+        # the run is under way: the CSV's temporary file has data, the NPZ's exists (written at the end)
+        while not any(p.stat().st_size > (100_000 if suffix == ".csv" else -1) for p in tmp_path.glob(".*.part")):
+            assert proc.poll() is None and time.monotonic() < end, proc.stderr.read() if proc.stderr else ""
+            time.sleep(0.02)
+        proc.send_signal(signum)
+        _, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130 and err.strip() == "gear-rig-sim: interrupted", err
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.integration
+@pytest.mark.parametrize("delay", [0.2, 0.4])
+def test_ctrl_c_while_the_command_starts_is_one_line(tmp_path: Path, delay: float) -> None:
+    """SIGINT while the command line and the model load (before any handler of the command):
+    ``interrupted`` and 130, no KeyboardInterrupt traceback."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "gear_rig_sim.cli", "simulate", "--duration", "30", "--quiet",
+         "--out", str(tmp_path / "x.csv")],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    time.sleep(delay)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and err.strip() == "gear-rig-sim: interrupted", err

@@ -9,14 +9,14 @@ import pytest
 
 from gear_rig_sim import __version__
 from gear_rig_sim.errors import ConfigError, DatasetError
+from gear_rig_sim.messages.interface import float64_msg
 from gear_rig_sim.model.channels import CHANNELS
-from gear_rig_sim.model.params import load_params
 from gear_rig_sim.model.simulator import Simulator
 from gear_rig_sim.recording import dataset
 from gear_rig_sim.recording.batch import record_simulation
 from gear_rig_sim.recording.recorder import Recorder
 from gear_rig_sim.recording.rosbag2 import METADATA_NAME
-from gear_rig_sim.ros.messages import float64_msg
+from gear_rig_sim.ros.params_file import load_params
 
 OVERRIDES = {"pinion.bearing_stiffness": 5.0e6, "gear.bearing_stiffness": 5.0e6}
 

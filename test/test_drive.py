@@ -10,8 +10,9 @@ import pytest
 from gear_rig_sim.errors import ConfigError
 from gear_rig_sim.model.channels import SampleBlock
 from gear_rig_sim.model.drive import DEFAULT_BANDWIDTH, drive_train, pole_cancelling_gains, steady_drive_torque
-from gear_rig_sim.model.params import Parameters, load_params
+from gear_rig_sim.model.params import Parameters
 from gear_rig_sim.model.simulator import Simulator
+from gear_rig_sim.ros.params_file import load_params
 
 STEADY = {"initial.state": "steady"}
 RATIO = 0.0188 / 0.0282  # R1 / R2, Table 1

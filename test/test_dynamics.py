@@ -10,13 +10,19 @@ import pytest
 
 from gear_rig_sim.errors import ConfigError, SimulationError
 from gear_rig_sim.model.params import default_params
+from gear_rig_sim.model.reference import ReferenceModel, reference_trajectory
 from gear_rig_sim.model.simulator import Simulator
-from gear_rig_sim.paper.reference import ReferenceModel, reference_trajectory
+
+#: The NumPy reference is slow (about a second a case): the fast tier keeps the most general
+#: case (the new model, eccentric wheels, the physical sign), the rest of the grid is ``slow``.
+KERNEL_CASES = [
+    pytest.param(eccentricity, model, sign, id=f"{eccentricity}-{model}-{sign}",
+                 marks=() if (eccentricity, model, sign) == (1e-4, "new", "physical") else pytest.mark.slow)
+    for sign in ("physical", "paper") for model in ("new", "previous", "torsional") for eccentricity in (0.0, 1e-4)
+]
 
 
-@pytest.mark.parametrize("sign", ["physical", "paper"])
-@pytest.mark.parametrize("model", ["new", "previous", "torsional"])
-@pytest.mark.parametrize("eccentricity", [0.0, 1e-4])
+@pytest.mark.parametrize(("eccentricity", "model", "sign"), KERNEL_CASES)
 def test_kernel_matches_reference(model: str, eccentricity: float, sign: str) -> None:
     """2200 steps from rest (changes of contact included) agree with Newton on full 6×6 matrices,
     in both sign conventions of eq. 5."""
@@ -38,6 +44,7 @@ def test_kernel_matches_reference(model: str, eccentricity: float, sign: str) ->
     np.testing.assert_allclose(block.column("mesh_deformation"), delta, rtol=0, atol=delta_limit * np.abs(delta).max())
 
 
+@pytest.mark.slow
 def test_both_signs_match_the_reference_without_changes_of_contact() -> None:
     for sign in ("physical", "paper"):
         p = default_params().with_overrides({"output.sample_rate": 1e6, "integrator.tolerance": 1e-12,

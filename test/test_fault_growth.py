@@ -11,9 +11,9 @@ import pytest
 
 from gear_rig_sim.errors import ConfigError
 from gear_rig_sim.model.channels import INDEX
-from gear_rig_sim.model.params import load_params
 from gear_rig_sim.model.simulator import Simulator
 from gear_rig_sim.model.tooth_stiffness import cracked_pair_reduction
+from gear_rig_sim.ros.params_file import load_params
 
 CRACK = {"initial.state": "steady", "fault.type": "crack", "fault.tooth": 3}
 ONSET, DURATION = 0.0203, 0.05

@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gear_rig_sim.model.params import load_params
 from gear_rig_sim.model.simulator import Simulator
 from gear_rig_sim.recording.dataset import load
+from gear_rig_sim.ros.params_file import load_params
 from gear_rig_sim.sweeps.runs import run_one
 from gear_rig_sim.sweeps.sweep import load_scenario
 
@@ -30,9 +30,10 @@ def test_every_run_is_valid_and_simulates(name: str) -> None:
 
 def test_diagnosis_runs_carry_the_labels_and_distinct_seeds() -> None:
     runs = load_scenario(SCENARIOS / "diagnosis.yaml").runs
-    assert len(runs) == 18
+    assert len(runs) == 24
     for run in runs:
-        assert {"fault", "tooth", "severity", "seed", "load"} <= set(run.labels)
+        assert {"fault", "tooth", "severity", "seed", "speed", "load"} <= set(run.labels)
+        assert run.overrides["drive.mode"] == "speed" and run.overrides["load.brake_torque"] > 0
         assert run.labels["seed"] == str(run.overrides["sensor.seed"])
     assert len({run.overrides["sensor.seed"] for run in runs}) == len(runs)
     faults = {run.labels["fault"] for run in runs}

@@ -15,9 +15,9 @@ from gear_rig_sim.errors import ConfigError
 from gear_rig_sim.model.channels import CHANNELS
 from gear_rig_sim.model.faults import unbalance_response
 from gear_rig_sim.model.mesh import mesh_cycle, mesh_phase
-from gear_rig_sim.model.params import load_params
+from gear_rig_sim.model.reference import ReferenceModel, reference_trajectory
 from gear_rig_sim.model.simulator import SampleBlock, Simulator
-from gear_rig_sim.paper.reference import ReferenceModel, reference_trajectory
+from gear_rig_sim.ros.params_file import load_params
 
 #: SHA-256 of the 22 contract channels of 0.02 s runs of the fault-free model (x86-64, eq. 5's
 #: sign as printed): with every fault off and the paper's sign, the output must stay identical
@@ -195,11 +195,12 @@ def test_fault_parameters_are_validated_by_name(overrides: dict[str, Any], key: 
         load_params(None, overrides)
 
 
-@pytest.mark.parametrize(
+@pytest.mark.parametrize(  # the NumPy reference is slow: the fast tier keeps the pitted tooth with backlash
     "fault",
     [
-        {"fault.type": "chip", "fault.severity": 0.5, "fault.tooth": 0},
-        {"fault.type": "chip", "fault.severity": 0.5, "fault.wheel": "gear", "fault.tooth": 29},
+        pytest.param({"fault.type": "chip", "fault.severity": 0.5, "fault.tooth": 0}, marks=pytest.mark.slow),
+        pytest.param({"fault.type": "chip", "fault.severity": 0.5, "fault.wheel": "gear", "fault.tooth": 29},
+                     marks=pytest.mark.slow),
         {"fault.type": "pitting", "fault.profile_error": 2e-7, "backlash.enabled": True, "backlash.width": 1e-7},
     ],
 )
@@ -222,30 +223,17 @@ def test_faulty_kernel_matches_the_reference(fault: dict[str, Any]) -> None:
     assert np.abs(block.column("mesh_force") - forces)[same].max() < 1e-3 * np.abs(forces).max()
 
 
-def test_realistic_parameter_set_damps_the_mesh_and_never_pulls() -> None:
-    """config/realistic.yaml: Table 1 with a 5 % mesh damping ratio, contact loss and the
-    noisy oversampled accelerometer; the mesh force is never tensile, and the mesh mode decays
-    with the stated damping ratio."""
+def test_realistic_parameter_set_keeps_the_papers_teeth_and_never_pulls() -> None:
+    """config/realistic.yaml: the paper's tooth pair on a rig's shafts and bearings, with contact
+    loss and the noisy oversampled accelerometer; the mesh force is never tensile. (Its mesh mode's
+    damping ratio: test_modes.py; its levels: test_datasets.py.)"""
     path = Path(__file__).resolve().parents[1] / "config" / "realistic.yaml"
     realistic = load_params(path, {})
-    p = realistic.pinion, realistic.gear
-    m_e = 1.0 / (p[0].base_radius**2 / p[0].inertia + p[1].base_radius**2 / p[1].inertia)
-    zeta = realistic.mesh.damping / (2.0 * math.sqrt(1.05e8 * m_e))
-    assert zeta == pytest.approx(0.05, rel=0.02)
+    table1 = load_params(None, {})
+    for wheel in ("pinion", "gear"):
+        for key in ("teeth", "base_radius", "addendum_radius"):
+            assert getattr(getattr(realistic, wheel), key) == getattr(getattr(table1, wheel), key), (wheel, key)
+    assert realistic.mesh.stiffness_one_pair == table1.mesh.stiffness_one_pair
+    assert realistic.mesh.center_distance == table1.mesh.center_distance
     assert realistic.backlash.enabled and realistic.sensor.oversampling == 4 and realistic.sensor.noise_density > 0
-    assert realistic.pinion == load_params(None, {}).pinion  # everything else is Table 1
     assert np.all(Simulator(realistic).run(0.04).column("mesh_force") >= 0.0)
-    # The mesh mode alone (torsional model, k = k_mean, no torque, no shaft damping), released
-    # from δ = 1 µm: its logarithmic decrement gives the damping ratio.
-    free = realistic.with_overrides({
-        "model": "torsional", "mesh.stiffness_one_pair": 1.05e8, "mesh.stiffness_two_pair": 1.05e8,
-        "pinion.torsional_damping": 0.0, "gear.torsional_damping": 0.0, "load.drive_torque": 0.0,
-        "backlash.enabled": False, "sensor.noise_density": 0.0, "sensor.oversampling": 1, "output.sample_rate": 1e6,
-        "background.enabled": False,
-    })
-    sim = Simulator(free)
-    sim.set_state([0, 0, 1e-6 / free.pinion.base_radius, 0, 0, 0])
-    delta = sim.run(1e-3).column("mesh_deformation")
-    peaks = [delta[i] for i in range(1, delta.size - 1) if delta[i - 1] < delta[i] >= delta[i + 1] and delta[i] > 0]
-    decrement = math.log(peaks[0] / peaks[1])
-    assert decrement / math.sqrt(4 * math.pi**2 + decrement**2) == pytest.approx(0.05, rel=0.03)

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 from matplotlib.path import Path
 
-from gear_rig_sim.model.params import default_params, nominal_contact_ratio
+from gear_rig_sim.model.params import default_params
+from gear_rig_sim.model.physics_checks import nominal_contact_ratio
 from gear_rig_sim.viewer import gear_profile as gp
 
 

@@ -10,7 +10,7 @@ import pytest
 from gear_rig_sim.model.geometry import NEW, PREVIOUS, TORSIONAL, contact_ratio, mesh_geometry, path_of_addenda
 from gear_rig_sim.model.mesh import crossing_fraction, mesh_phase, mesh_stiffness
 from gear_rig_sim.model.params import default_params
-from gear_rig_sim.paper.reference import ReferenceModel
+from gear_rig_sim.model.reference import ReferenceModel
 
 P = default_params().with_overrides({"mesh.sign_convention": "paper"})  # eq. 5 as printed: sign +1
 R1, R2, D = P.pinion.base_radius, P.gear.base_radius, P.mesh.center_distance

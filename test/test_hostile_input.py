@@ -1,37 +1,20 @@
-"""Hostile input through the real command line: one line naming the input, the right exit
-status, no traceback, nothing left under the final output name, existing files untouched."""
+"""Hostile input to the command line: one line naming the input, the right exit status, no
+traceback, nothing left under the final output name, existing files untouched. The commands run
+in this process (``main([...])``; test_cli.py has the exit statuses through a real process)."""
 
 from __future__ import annotations
 
 import errno
 import os
-import subprocess
-import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_helpers import Done, refused
 
 from gear_rig_sim.errors import ConfigError, GearRigError
-from gear_rig_sim.model.params import load_params, read_yaml
-
-
-def cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "gear_rig_sim.cli", *args], capture_output=True, text=True, timeout=300, cwd=cwd
-    )
-
-
-def refused(done: subprocess.CompletedProcess[str], status: int, *parts: str) -> str:
-    """The one error line of a refused command, checked."""
-    assert done.returncode == status, (done.returncode, done.stderr)
-    assert "Traceback" not in done.stderr and "Traceback" not in done.stdout, done.stderr
-    lines = done.stderr.strip().splitlines()
-    assert len(lines) == 1, done.stderr
-    for part in parts:
-        assert part in lines[0], lines[0]
-    return lines[0]
-
+from gear_rig_sim.ros.params_file import load_params, read_yaml
 
 # -- parameter files -------------------------------------------------------------------------
 
@@ -51,7 +34,7 @@ FILES = [
 
 
 @pytest.mark.parametrize(("content", "message"), FILES)
-def test_a_bad_config_file_is_one_line(tmp_path: Path, content: bytes, message: str) -> None:
+def test_a_bad_config_file_is_one_line(tmp_path: Path, cli: Callable[..., Done], content: bytes, message: str) -> None:
     cfg = tmp_path / "bad.yaml"
     cfg.write_bytes(content)
     out = tmp_path / "x.csv"
@@ -59,7 +42,7 @@ def test_a_bad_config_file_is_one_line(tmp_path: Path, content: bytes, message: 
     assert not out.exists()
 
 
-def test_a_config_that_is_a_folder_or_missing(tmp_path: Path) -> None:
+def test_a_config_that_is_a_folder_or_missing(tmp_path: Path, cli: Callable[..., Done]) -> None:
     refused(cli("simulate", "--duration", "0.001", "--config", str(tmp_path), "--out", str(tmp_path / "x.csv")),
             2, "is a folder")
     refused(cli("simulate", "--duration", "0.001", "--config", str(tmp_path / "nope.yaml"),
@@ -100,7 +83,7 @@ SETS = [
 
 
 @pytest.mark.parametrize(("setting", "message"), SETS)
-def test_a_bad_set_is_one_line(tmp_path: Path, setting: str, message: str) -> None:
+def test_a_bad_set_is_one_line(tmp_path: Path, cli: Callable[..., Done], setting: str, message: str) -> None:
     refused(cli("simulate", "--duration", "0.001", "--set", setting, "--out", str(tmp_path / "x.csv")), 2, message)
 
 
@@ -115,7 +98,7 @@ def test_tooth_numbers_must_agree_with_the_base_pitch() -> None:
     load_params(None, {"pinion.teeth": 40, "gear.teeth": 60, "mesh.base_pitch": 0.00295})  # consistent again
 
 
-def test_labels_are_stored_as_written(tmp_path: Path) -> None:
+def test_labels_are_stored_as_written(tmp_path: Path, cli: Callable[..., Done]) -> None:
     from gear_rig_sim.recording.dataset import load
 
     out = tmp_path / "run.mcap"
@@ -128,7 +111,7 @@ def test_labels_are_stored_as_written(tmp_path: Path) -> None:
 # -- outputs ---------------------------------------------------------------------------------
 
 
-def test_output_problems_are_found_before_the_run(tmp_path: Path) -> None:
+def test_output_problems_are_found_before_the_run(tmp_path: Path, cli: Callable[..., Done]) -> None:
     existing = tmp_path / "old.mcap"
     existing.write_bytes(b"precious")
     folder = tmp_path / "dir.csv"
@@ -147,28 +130,43 @@ def test_output_problems_are_found_before_the_run(tmp_path: Path) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == ["dir.csv", "file", "old.mcap"]
 
 
-def test_run_record_onto_an_existing_file_names_no_missing_option(tmp_path: Path) -> None:
+def test_run_record_onto_an_existing_file_names_no_missing_option(tmp_path: Path, cli: Callable[..., Done]) -> None:
     existing = tmp_path / "old.mcap"
     existing.write_bytes(b"precious")
     line = refused(cli("run", "--backend", "dds", "--record", str(existing)), 2, "--record", "exists")
     assert "--overwrite" not in line and existing.read_bytes() == b"precious"
 
 
-def test_no_sample_and_non_finite_outputs_are_errors(tmp_path: Path) -> None:
+def test_no_sample_and_non_finite_outputs_are_errors(tmp_path: Path, cli: Callable[..., Done]) -> None:
     out = tmp_path / "x.csv"
     refused(cli("simulate", "--duration", "1e-6", "--out", str(out)), 2, "--duration", "no output sample")
     refused(cli("simulate", "--duration", "0.001", "--set", "sensor.radius=1e307", "--out", str(out), "--quiet"),
-            1, "simulation failed", "the output channel accel_x is -inf at t = ")
+            2, "sensor.radius: must be at most 1 m")
     assert not out.exists()
 
 
-def test_reproduce_onto_a_file(tmp_path: Path) -> None:
+def test_a_non_finite_output_is_a_simulation_error() -> None:
+    """The guard behind the bounds: parameters built without validation (dataclasses.replace)
+    that overflow an output channel stop the simulation with the channel named."""
+    from dataclasses import replace
+
+    from gear_rig_sim.errors import SimulationError
+    from gear_rig_sim.model.params import default_params
+    from gear_rig_sim.model.simulator import Simulator
+
+    params = default_params()
+    unchecked = replace(params, sensor=replace(params.sensor, radius=1e307))
+    with pytest.raises(SimulationError, match="the output channel accel_x is -inf at t = "):
+        Simulator(unchecked).advance(50)
+
+
+def test_reproduce_onto_a_file(tmp_path: Path, cli: Callable[..., Done]) -> None:
     target = tmp_path / "figures"
     target.write_text("not a folder")
     refused(cli("reproduce", "--out", str(target), "--quick", "--figures", "5"), 2, "is a file")
 
 
-# -- writing (in process: failures injected) -------------------------------------------------
+# -- writing (failures injected) ----------------------------------------------------------------
 
 
 def test_a_failing_csv_write_leaves_nothing_under_the_name(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -211,7 +209,9 @@ SCENARIO = "name: s\nduration: 0.002\nbase: {base}\nruns:\n  - name: a\n    set:
     [(b"pinion:\n  mass: \xff\n", "is not UTF-8 text"), (b"gear_rig:\n  ros__parameters: null\n", "ros__parameters"),
      (None, "is a folder")],
 )
-def test_a_sweep_with_a_bad_base_is_refused_before_any_run(tmp_path: Path, base: bytes | None, message: str) -> None:
+def test_a_sweep_with_a_bad_base_is_refused_before_any_run(
+    tmp_path: Path, cli: Callable[..., Done], base: bytes | None, message: str
+) -> None:
     if base is None:
         (tmp_path / "base.yaml").mkdir()
     else:
@@ -223,7 +223,83 @@ def test_a_sweep_with_a_bad_base_is_refused_before_any_run(tmp_path: Path, base:
     assert not out.exists()
 
 
-def test_a_sweep_to_process_local_memory_is_refused(tmp_path: Path) -> None:
+def test_a_sweep_to_process_local_memory_is_refused(tmp_path: Path, cli: Callable[..., Done]) -> None:
     scenario = tmp_path / "s.yaml"
     scenario.write_text(SCENARIO.format(base="null"))
     refused(cli("sweep", str(scenario), "--out", "memory://runs", "--workers", "2"), 2, "memory://")
+
+
+# -- issue 32, round two -------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(("selection", "words"), [
+    ("t,t,accel_t", "channel 't' named twice"),
+    ("t,,accel_t", "an empty channel name"),
+    ("accel_t,", "an empty channel name"),
+])
+def test_a_channel_selection_with_repeats_or_gaps_is_refused(
+    tmp_path: Path, cli: Callable[..., Done], selection: str, words: str
+) -> None:
+    done = cli("simulate", "--duration", "0.001", "--set", f"output.channels={selection}",
+               "--out", str(tmp_path / "x.csv"), "--quiet")
+    refused(done, 2, "output.channels", words)
+
+
+def test_tabular_files_hold_the_selected_channels(tmp_path: Path, cli: Callable[..., Done]) -> None:
+    from gear_rig_sim.model.channels import CHANNELS, CONTRACT_CHANNELS
+
+    for suffix in (".csv", ".npz"):
+        out = tmp_path / f"x{suffix}"
+        assert cli("simulate", "--duration", "0.001", "--set", "output.channels=contract", "--out", str(out),
+                   "--quiet").returncode == 0
+        if suffix == ".csv":
+            names = out.read_text(encoding="ascii").splitlines()[0].split(",")
+        else:
+            with np.load(out) as archive:
+                names = [name for name in archive.files if name != "metadata"]
+        assert names == list(CHANNELS[:CONTRACT_CHANNELS]), suffix
+    out = tmp_path / "some.csv"
+    assert cli("simulate", "--duration", "0.001", "--set", "output.channels=accel_t,t", "--out", str(out),
+               "--quiet").returncode == 0
+    header, first = out.read_text(encoding="ascii").splitlines()[:2]
+    assert header == "t,accel_t" and len(first.split(",")) == 2
+
+
+def test_a_live_run_shorter_than_one_sample_is_refused_before_recording(
+    tmp_path: Path, cli: Callable[..., Done]
+) -> None:
+    out = tmp_path / "z.mcap"
+    refused(cli("run", "--backend", "dds", "--duration", "1e-9", "--record", str(out)), 2,
+            "--duration", "holds no output sample")
+    assert not out.exists()
+    refused(cli("simulate", "--duration", "1e300", "--out", str(out)), 2, "--duration", "more than 1e+07 s")
+
+
+def _usable(backend: str) -> bool:
+    from gear_rig_sim.ros.transport.base import rclpy_available
+
+    if backend == "rclpy":
+        return rclpy_available()
+    import importlib.util
+
+    return importlib.util.find_spec("cyclonedds") is not None
+
+
+@pytest.mark.parametrize("backend", ["rclpy", "dds"])
+@pytest.mark.parametrize("ros_args", [
+    ["-r", "__ns:=bad"], ["-r", "__node:=bad-name"], ["-r", "signals:=a b"], ["--log-level", "bogus"],
+    ["--params-file", "EMPTY"],
+], ids=["namespace", "node-name", "topic-name", "log-level", "empty-params-file"])
+def test_both_sides_refuse_the_same_ros_arguments(
+    tmp_path: Path, cli: Callable[..., Done], backend: str, ros_args: list[str]
+) -> None:
+    """Names rcl refuses, a bad log level and an empty params file: refused on both sides in
+    one line naming the argument, exit status 2 (the dds side took the names, the rclpy side
+    the empty file)."""
+    if not _usable(backend):
+        pytest.skip(f"the {backend} side is not installed")
+    empty = tmp_path / "empty.yaml"
+    empty.write_text("", encoding="utf-8")
+    args = [str(empty) if a == "EMPTY" else a for a in ros_args]
+    done = cli("run", "--backend", backend, "--duration", "0.01", "--ros-args", *args)
+    refused(done, 2, args[1])

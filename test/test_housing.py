@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from gear_rig_sim.model.housing import HousingSensor, transfer_function
-from gear_rig_sim.model.params import load_params
 from gear_rig_sim.model.simulator import Simulator
+from gear_rig_sim.ros.params_file import load_params
 
 
 @pytest.mark.parametrize("frequency", [200.0, 1000.0, 2900.0, 3000.0, 8000.0])

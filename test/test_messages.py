@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
+from gear_rig_sim.messages import interface as m
 from gear_rig_sim.model.channels import CHANNELS, INDEX, N_CHANNELS
-from gear_rig_sim.ros import messages as m
 
 
 def _block(n: int = 7, t0: float = 0.25, period: float = 2e-5) -> np.ndarray:
@@ -40,7 +40,8 @@ def test_topic_table_matches_the_design() -> None:
         "load_cmd": "~/load_cmd",
         "events": "~/events",
     }
-    assert all(spec.qos.reliable and not spec.qos.transient_local for spec in m.TOPICS.values())
+    assert all(spec.qos.reliable for spec in m.TOPICS.values())
+    assert [k for k, s in m.TOPICS.items() if s.qos.transient_local] == ["events"]  # latched: a late node's history
     assert [k for k, s in m.TOPICS.items() if s.incoming] == ["torque_cmd", "speed_cmd", "load_cmd"]
     assert {s.msgtype for s in m.TOPICS.values()} <= set(m.MESSAGE_TYPES)
     for msgtype in m.MESSAGE_TYPES:
@@ -153,11 +154,11 @@ def test_type_hashes_are_rihs01() -> None:
 @pytest.mark.parametrize("n", [1, 37, 500])
 @pytest.mark.parametrize("rows", [None, (0, 15, 23)])
 def test_template_cdr_is_rosbags_byte_for_byte(n: int, rows: tuple[int, ...] | None) -> None:
-    """Every per-tick message serialized from its template (gear_rig_sim.ros.cdr) has the
+    """Every per-tick message serialized from its template (gear_rig_sim.messages.cdr) has the
     bytes rosbags writes, over random values, block lengths and channel choices."""
+    from gear_rig_sim.messages import cdr
+    from gear_rig_sim.messages.schedule import MessageSchedule
     from gear_rig_sim.model.params import default_params
-    from gear_rig_sim.ros import cdr
-    from gear_rig_sim.ros.schedule import MessageSchedule
 
     schedule = MessageSchedule(default_params().with_overrides({"rig.publish_clock": True}))
     schedule.rows = list(rows) if rows else None
@@ -173,7 +174,7 @@ def test_template_cdr_is_rosbags_byte_for_byte(n: int, rows: tuple[int, ...] | N
 
 
 def test_template_cdr_refuses_a_fixed_array_of_the_wrong_length() -> None:
-    from gear_rig_sim.ros import cdr
+    from gear_rig_sim.messages import cdr
 
     imu = m.imu_msg(0.5, 1.0, 2.0, 3.0)
     imu.orientation_covariance = np.zeros(8)

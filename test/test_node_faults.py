@@ -5,12 +5,12 @@ recording (``dataset.load(...).events``) and on ``/diagnostics``.
 
 The project's dds side has no parameter services (a fault is set there at start, or through a
 growth profile); every process runs with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and this
-test run's ``ROS_DOMAIN_ID`` (``conftest.py``).
+test run's ``ROS_DOMAIN_ID`` (``conftest.py``). The waits are on what the rig has done (samples
+by their simulated time, the event, a report naming it), with generous deadlines.
 """
 
 from __future__ import annotations
 
-import time
 from typing import Any
 
 import numpy as np
@@ -18,12 +18,19 @@ import pytest
 from rig_helpers import HAVE_RCLPY, RclpyClient, start_rig, stop_rig, unique_domain
 
 from gear_rig_sim.model.channels import INDEX
-from gear_rig_sim.model.params import load_params
 from gear_rig_sim.model.simulator import Simulator
 from gear_rig_sim.recording.dataset import load
+from gear_rig_sim.ros.params_file import load_params
 
-pytestmark = pytest.mark.skipif(not HAVE_RCLPY, reason="the ROS 2 Jazzy wheels are not installed")
+pytestmark = [
+    pytest.mark.integration,
+    pytest.mark.skipif(not HAVE_RCLPY, reason="the ROS 2 Jazzy wheels are not installed"),
+]
 FAULT = {"fault.type": "crack", "fault.tooth": 3, "fault.severity": 0.5}
+#: Deadline of each wait, wall s: generous, reached only by a rig or middleware that hangs.
+DEADLINE = 120.0
+#: Simulated seconds of healthy running before the fault is set.
+HEALTHY = 0.1
 
 
 @pytest.fixture(scope="module")
@@ -37,16 +44,20 @@ def injected(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
                      log, backend="rclpy")
     client = RclpyClient(domain, topics=("signals", "events", "diagnostics"))
     try:
-        assert client.wait_for(lambda r: len(r.signals) >= 5, 90.0), log.read_text(errors="replace")
+        assert client.wait_for(lambda r: len(r.signals) >= 5, DEADLINE, proc), log.read_text(errors="replace")
         params = client.parameters()
-        time.sleep(0.5)
+        assert client.wait_for(lambda r: r.sim_time() >= HEALTHY, DEADLINE, proc), log.read_text(errors="replace")
         request = [Parameter("fault.type", Parameter.Type.STRING, "crack"),
                    Parameter("fault.tooth", Parameter.Type.INTEGER, 3),
                    Parameter("fault.severity", Parameter.Type.DOUBLE, 0.5)]
         answers = client.call(params.set_parameters_atomically(request))
         refused = client.call(params.set_parameters([Parameter("pinion.mass", Parameter.Type.DOUBLE, 0.1)]))
-        assert client.wait_for(lambda r: len(r.events) >= 1, 10.0), log.read_text(errors="replace")
-        time.sleep(1.5)  # one /diagnostics report after the change
+        assert client.wait_for(lambda r: len(r.events) >= 1, DEADLINE, proc), log.read_text(errors="replace")
+
+        def reported(r: Any) -> bool:  # a /diagnostics report after the change
+            return any(d.get("fault_severity") == "0.5" for _, d in r.diagnostics)
+
+        assert client.wait_for(reported, DEADLINE, proc), log.read_text(errors="replace")
         status = stop_rig(proc)
         with client.lock:
             received = client.received
@@ -80,7 +91,7 @@ def test_the_stiffness_changes_at_the_event_as_a_run_that_starts_faulty(injected
     params = load_params(None, {"initial.state": "steady"})
     k_l, k_u = params.mesh.stiffness_one_pair, params.mesh.stiffness_two_pair
     before = stiffness[t < t_event]
-    assert before.size > 1000 and np.isin(before, [k_l, k_u]).all()  # healthy up to the event
+    assert before.size >= HEALTHY * 50_000 and np.isin(before, [k_l, k_u]).all()  # healthy up to the event
     start = int(np.searchsorted(t, t_event))
     assert t[start] == pytest.approx(t_event, abs=1e-12)  # the change took effect at a sample of the tick
     q = [ds[name][start] for name in ("x1", "y1", "theta1", "x2", "y2", "theta2")]
@@ -95,4 +106,4 @@ def test_the_stiffness_changes_at_the_event_as_a_run_that_starts_faulty(injected
 
 def test_a_parameter_that_is_not_live_is_refused_with_its_reason(injected: dict[str, Any]) -> None:
     assert not injected["refused"].successful
-    assert "pinion.mass cannot change while the rig runs" in injected["refused"].reason
+    assert "read-only parameter: pinion.mass" in injected["refused"].reason

@@ -8,15 +8,9 @@ import pytest
 import yaml
 
 from gear_rig_sim.errors import ConfigError
-from gear_rig_sim.model.params import (
-    PAPER_TABLE_1,
-    SCHEMA,
-    default_params,
-    load_params,
-    nominal_contact_ratio,
-    parse_overrides,
-    read_yaml,
-)
+from gear_rig_sim.model.params import PAPER_TABLE_1, SCHEMA, default_params, parse_overrides
+from gear_rig_sim.model.physics_checks import nominal_contact_ratio
+from gear_rig_sim.ros.params_file import load_params, read_yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -12,9 +12,9 @@ import pytest
 
 from gear_rig_sim.model.channels import INDEX
 from gear_rig_sim.model.params import default_params
+from gear_rig_sim.model.reference import ReferenceModel
 from gear_rig_sim.model.simulator import SampleBlock, Simulator
 from gear_rig_sim.model.steady_state import steady_speed
-from gear_rig_sim.paper.reference import ReferenceModel
 
 P = default_params()
 R1, R2 = P.pinion.base_radius, P.gear.base_radius

@@ -21,14 +21,7 @@ from rosbags.highlevel import AnyReader
 
 from gear_rig_sim import __version__
 from gear_rig_sim.errors import DatasetError, RecorderError
-from gear_rig_sim.model.channels import CHANNELS
-from gear_rig_sim.model.params import load_params
-from gear_rig_sim.model.simulator import Simulator
-from gear_rig_sim.recording import dataset
-from gear_rig_sim.recording.batch import record_simulation
-from gear_rig_sim.recording.recorder import NS_PER_S, ChunkPolicy, Recorder
-from gear_rig_sim.recording.rosbag2 import METADATA_NAME
-from gear_rig_sim.ros.messages import (
+from gear_rig_sim.messages.interface import (
     TOPICS,
     TYPESTORE,
     clock_msg,
@@ -39,6 +32,13 @@ from gear_rig_sim.ros.messages import (
     resolve_topic,
     signals_msg,
 )
+from gear_rig_sim.model.channels import CHANNELS
+from gear_rig_sim.model.simulator import Simulator
+from gear_rig_sim.recording import dataset
+from gear_rig_sim.recording.batch import record_simulation
+from gear_rig_sim.recording.recorder import NS_PER_S, ChunkPolicy, Recorder
+from gear_rig_sim.recording.rosbag2 import METADATA_NAME
+from gear_rig_sim.ros.params_file import load_params
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "config" / "gear_rig.yaml"
@@ -203,6 +203,27 @@ def test_atomic_recording_appears_only_when_complete(tmp_path: Path) -> None:
     assert list(tmp_path.iterdir()) == [path]
 
 
+def test_an_atomic_recording_left_by_an_exception_leaves_no_file_and_a_plain_one_is_finished(
+    tmp_path: Path,
+) -> None:
+    """The context manager: an exception aborts an atomic recording (nothing under the final
+    name, no temporary left), while a plain recording is still finished and readable."""
+    atomic = tmp_path / "atomic.mcap"
+    with pytest.raises(RuntimeError, match="the run failed"), Recorder(atomic, atomic=True) as rec:
+        channel = rec.add_channel("/a", "std_msgs/msg/Float64")
+        rec.write(channel, float64_msg(1.0), 1_000)
+        raise RuntimeError("the run failed")
+    assert list(tmp_path.iterdir()) == []
+    plain = tmp_path / "plain.mcap"
+    with pytest.raises(RuntimeError, match="the run failed"), Recorder(plain) as rec:
+        channel = rec.add_channel("/a", "std_msgs/msg/Float64")
+        rec.write(channel, float64_msg(2.0), 2_000)
+        raise RuntimeError("the run failed")
+    with AnyReader([plain], default_typestore=TYPESTORE) as reader:
+        messages = [reader.deserialize(raw, conn.msgtype) for conn, _, raw in reader.messages()]
+    assert [m.data for m in messages] == [2.0]
+
+
 def test_record_simulation_topics_times_metadata_and_samples(tmp_path: Path) -> None:
     params = load_params(CONFIG, {"load.drive_torque": 30.0})
     path = tmp_path / "sim.mcap"
@@ -243,7 +264,7 @@ def test_record_simulation_topics_times_metadata_and_samples(tmp_path: Path) -> 
 _RECORD_SCRIPT = textwrap.dedent(
     """
     import sys
-    from gear_rig_sim.model.params import load_params
+    from gear_rig_sim.ros.params_file import load_params
     from gear_rig_sim.recording.batch import record_simulation
     params = load_params(None, {"output.sample_rate": 5000.0, "rig.tick_rate": 100.0})
     result = record_simulation(params, sys.argv[1], 120.0)

@@ -4,6 +4,9 @@ A flood: every command the rig receives is counted once (accepted, refused or su
 none is lost in the middleware, and the warnings about the refused ones stay throttled. A
 valid command that makes the model diverge: an ERROR on ``/diagnostics``, one ERROR line in the
 log, a complete recording and a non-zero exit with one error line and no traceback.
+
+Both wait on what the rig has counted or done, with generous deadlines: a loaded host works the
+flood off later, it does not change the counts.
 """
 
 from __future__ import annotations
@@ -20,12 +23,15 @@ from rosbags.highlevel import AnyReader
 
 pytest.importorskip("cyclonedds", reason="the cross-process tests use the dds side")
 
-from rig_helpers import HAVE_RCLPY, make_client, start_rig, stop_rig, unique_domain
+from rig_helpers import HAVE_RCLPY, make_client, start_rig, stop_rig, unique_domain, wait_until
 
+from gear_rig_sim.messages import interface as m
 from gear_rig_sim.recording.dataset import load
-from gear_rig_sim.ros import messages as m
 
+pytestmark = pytest.mark.integration
 needs_rclpy = pytest.mark.skipif(not HAVE_RCLPY, reason="the ROS 2 Jazzy wheels are not installed")
+#: Deadline of each wait, wall s: generous, reached only by a rig or middleware that hangs.
+DEADLINE = 120.0
 
 #: Commands in the flood.
 N = 2000
@@ -73,13 +79,13 @@ def test_a_command_flood_is_counted_in_full(pairing: tuple[str, str], tmp_path: 
     client = make_client(client_side, domain, topics=("diagnostics",))
     values = _flood()
     try:
-        assert client.wait_for(lambda r: len(r.diagnostics) >= 1, 60.0), log.read_text(errors="replace")
+        assert client.wait_for(lambda r: len(r.diagnostics) >= 1, DEADLINE, proc), log.read_text(errors="replace")
         client.wait_for_command_subscriber()
         # one command first, until the rig has counted it: a reader matches a writer a moment
         # after the writer matches the reader, and what arrives in between is not delivered
         primed = time.monotonic()
-        while not client.wait_for(lambda r: bool(r.diagnostics) and sum(_counts(r.diagnostics[-1][1])) >= 1, 2.0):
-            assert time.monotonic() - primed < 30.0, "the rig never counted a command"
+        while not client.wait_for(lambda r: bool(r.diagnostics) and sum(_counts(r.diagnostics[-1][1])) >= 1, 3.0):
+            assert time.monotonic() - primed < DEADLINE, "the rig never counted a command"
             client.send_torque(20.0)
         with client.lock:
             before = sum(_counts(client.received.diagnostics[-1][1]))
@@ -91,7 +97,7 @@ def test_a_command_flood_is_counted_in_full(pairing: tuple[str, str], tmp_path: 
         def counted(r: Any) -> bool:
             return bool(r.diagnostics) and sum(_counts(r.diagnostics[-1][1])) >= before + N
 
-        client.wait_for(counted, 30.0)
+        client.wait_for(counted, DEADLINE, proc)
         with client.lock:
             last = client.received.diagnostics[-1][1]
         status = stop_rig(proc)
@@ -129,19 +135,23 @@ def test_a_diverging_command_ends_the_run_with_an_error(rig_side: str, tmp_path:
     proc = start_rig(domain, args, log, backend=rig_side)
     client = make_client("rclpy", domain, topics=("clock", "diagnostics"))
     try:
-        assert client.wait_for(lambda r: len(r.clock) >= 5, 60.0), log.read_text(errors="replace")
+        assert client.wait_for(lambda r: len(r.clock) >= 5, DEADLINE, proc), log.read_text(errors="replace")
         # a publisher with rclpy's default QoS (reliable, keep last 10) matches the keep-all subscription
         from gear_rig_sim.ros.transport.rclpy_backend import message_class
 
         float64 = message_class("std_msgs/msg/Float64")
         publisher = client.node.create_publisher(float64, f"/{m.NODE_NAME}/torque_cmd", 10)
-        end = time.monotonic() + 20.0
-        while publisher.get_subscription_count() < 1 and time.monotonic() < end:
-            time.sleep(0.05)
-        time.sleep(0.5)
-        publisher.publish(float64(data=5000.0))
-        status = proc.wait(30.0)
-        client.wait_for(lambda r: any(level == m.ERROR for _, level, _ in r.statuses), 2.0)
+        assert wait_until(lambda: publisher.get_subscription_count() >= 1, DEADLINE, proc)
+        # sent until the rig stops: the first that reaches it (its reader matches a moment after
+        # this writer) makes the model diverge; the rig computes nothing after that
+        end = time.monotonic() + DEADLINE
+        while True:
+            publisher.publish(float64(data=5000.0))
+            if wait_until(lambda: proc.poll() is not None, 1.0):
+                break
+            assert time.monotonic() < end, log.read_text(errors="replace")
+        status = proc.wait()
+        client.wait_for(lambda r: any(level == m.ERROR for _, level, _ in r.statuses), 30.0)
         with client.lock:
             errors = [message for _, level, message in client.received.statuses if level == m.ERROR]
     finally:

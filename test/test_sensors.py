@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from gear_rig_sim.model.channels import INDEX, N_CHANNELS
-from gear_rig_sim.model.params import load_params
 from gear_rig_sim.model.sensors import ACCEL_ROWS, FILTER_DELAY, SensorChain
 from gear_rig_sim.model.simulator import Simulator
+from gear_rig_sim.ros.params_file import load_params
 
 NOISY = {"initial.state": "steady", "sensor.noise_density": 0.05}
 

@@ -15,8 +15,8 @@ from pathlib import Path
 import pytest
 
 from gear_rig_sim.errors import ConfigError
-from gear_rig_sim.model.params import load_params
 from gear_rig_sim.recording import dataset
+from gear_rig_sim.ros.params_file import load_params
 from gear_rig_sim.sweeps.runs import DONE, FAILED, INTERRUPTED
 from gear_rig_sim.sweeps.sweep import (
     MANIFEST_CSV,
@@ -85,6 +85,7 @@ def test_malformed_scenarios_are_refused(tmp_path: Path, body: str, match: str) 
         load_scenario(_scenario(tmp_path, body))
 
 
+@pytest.mark.integration
 def test_a_bad_override_fails_that_run_only(tmp_path: Path) -> None:
     path = _scenario(
         tmp_path,
@@ -151,6 +152,7 @@ def _wait_done(proc: subprocess.Popen[bytes], out: Path, count: int, timeout: fl
     pytest.fail("the sweep made no progress")
 
 
+@pytest.mark.integration
 def test_killed_sweep_resumes_without_redoing_finished_runs(tmp_path: Path) -> None:
     scenario = _long_scenario(tmp_path)
     out = tmp_path / "out"
@@ -174,6 +176,7 @@ def test_killed_sweep_resumes_without_redoing_finished_runs(tmp_path: Path) -> N
         assert dataset.load(out / f"r{i}.mcap").parameters["load.drive_torque"] == 20.0 + i
 
 
+@pytest.mark.integration
 def test_sigterm_stops_a_sweep_and_marks_the_rest_interrupted(tmp_path: Path) -> None:
     scenario = _long_scenario(tmp_path, runs=4)
     out = tmp_path / "out"
@@ -188,6 +191,7 @@ def test_sigterm_stops_a_sweep_and_marks_the_rest_interrupted(tmp_path: Path) ->
     assert (out / MANIFEST_JSON).exists()
 
 
+@pytest.mark.integration
 def test_a_killed_worker_process_does_not_hang_the_local_sweep(tmp_path: Path) -> None:
     """The run whose worker dies goes again on a fresh pool; the others are kept."""
     import os

@@ -72,6 +72,7 @@ def _signals(path: Path) -> dict[str, bytes]:
     return {name: np.ascontiguousarray(values).tobytes() for name, values in ds.samples.items()}
 
 
+@pytest.mark.integration
 def test_dask_sweep_equals_local_and_resumes(tmp_path: Path, cluster: Any) -> None:
     scenario = _scenario(tmp_path, SMALL)
     local, remote = tmp_path / "local", tmp_path / "dask"
@@ -110,6 +111,7 @@ def _kill_when_writing(out: Path, run: str, killed: list[int], stop: threading.E
         time.sleep(0.01)
 
 
+@pytest.mark.integration
 def test_a_worker_killed_mid_run_is_retried_without_partial_files(tmp_path: Path) -> None:
     scenario = _scenario(  # the long run: 4e6 steps of 0.05 µs, about a second of computing
         tmp_path,
@@ -154,6 +156,7 @@ _CLIENT_SCRIPT = textwrap.dedent(
 )
 
 
+@pytest.mark.integration
 def test_a_second_client_resumes_after_the_first_died(tmp_path: Path, cluster: Any) -> None:
     body = "name: resume\nduration: 1.0\nset: {output.sample_rate: 5000.0}\nruns:\n"
     body += "".join(f"  - {{name: r{i}, set: {{load.drive_torque: {20 + i}.0}}}}\n" for i in range(6))
@@ -184,6 +187,7 @@ def test_a_second_client_resumes_after_the_first_died(tmp_path: Path, cluster: A
     ]
 
 
+@pytest.mark.integration
 def test_retries_are_bounded(tmp_path: Path) -> None:
     """A run whose worker dies every time ends ``failed`` after ``retries`` more attempts."""
     scenario = _scenario(tmp_path, "name: doomed\nduration: 0.01\nruns: [{name: doomed}]\n")
@@ -215,6 +219,7 @@ def _raise_killed() -> None:
     raise KilledWorker("doomed", SimpleNamespace(address="tcp://127.0.0.1:1"), 0)
 
 
+@pytest.mark.integration
 def test_fsspec_outputs_memory_and_file_urls(tmp_path: Path) -> None:
     scenario = _scenario(
         tmp_path,
@@ -250,6 +255,7 @@ def test_executor_choice_is_checked(tmp_path: Path) -> None:
         run_sweep(scenario, tmp_path / "b", scheduler="tcp://127.0.0.1:8786", progress=None)
 
 
+@pytest.mark.integration
 def test_cli_sweep_on_an_existing_scheduler(tmp_path: Path, cluster: Any, capsys: pytest.CaptureFixture[str]) -> None:
     scenario = _scenario(tmp_path, "name: cli\nduration: 0.01\nset: {output.sample_rate: 10000.0}\nruns: [{name: a}]\n")
     out = tmp_path / "out"

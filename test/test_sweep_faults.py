@@ -197,6 +197,7 @@ def _wait_for(condition: Any, proc: subprocess.Popen[bytes], what: str, timeout:
         time.sleep(0.02)
 
 
+@pytest.mark.integration
 def test_a_second_sweep_on_the_same_output_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     scenario = _write(  # two runs of about a second of computing each
         tmp_path / "slow.yaml",
@@ -228,6 +229,7 @@ def _dead_pid() -> int:
     return child.pid
 
 
+@pytest.mark.integration
 def test_a_stale_lock_is_taken_over_and_a_foreign_one_refused(
     tmp_path: Path, finished: tuple[Path, Path, list[dict[str, Any]]]
 ) -> None:
@@ -282,6 +284,7 @@ def test_storage_options_are_checked(tmp_path: Path, capsys: pytest.CaptureFixtu
 # -- resume ----------------------------------------------------------------------------------
 
 
+@pytest.mark.integration
 def test_resume_records_damaged_files_again_and_says_so(
     tmp_path: Path, finished: tuple[Path, Path, list[dict[str, Any]]]
 ) -> None:
@@ -307,6 +310,7 @@ def test_resume_records_damaged_files_again_and_says_so(
     assert not list(out.glob(PARTIAL_GLOB)) and not (out / LOCK_NAME).exists()
 
 
+@pytest.mark.integration
 def test_resumed_rows_keep_their_figures(tmp_path: Path, finished: tuple[Path, Path, list[dict[str, Any]]]) -> None:
     scenario, _, original = finished
     out = _copy(finished, tmp_path)
@@ -351,6 +355,7 @@ def _alive(pid: int) -> bool:
         return False
 
 
+@pytest.mark.integration
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
 def test_workers_die_when_their_sweep_process_is_killed(tmp_path: Path) -> None:
     scenario = _write(  # runs of tens of seconds: a surviving worker would still be running
@@ -400,6 +405,7 @@ _WATCHED = textwrap.dedent(
 )
 
 
+@pytest.mark.integration
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
 def test_the_watchdog_alone_ends_a_worker_whose_parent_died(tmp_path: Path) -> None:
     armed = tmp_path / "armed"
@@ -452,6 +458,7 @@ def s3(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Iterator[dict[str, st
         server.stop()
 
 
+@pytest.mark.integration
 def test_a_sweep_to_s3_equals_the_same_sweep_to_a_folder(
     tmp_path: Path, s3: dict[str, str], finished: tuple[Path, Path, list[dict[str, Any]]]
 ) -> None:

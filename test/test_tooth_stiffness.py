@@ -7,7 +7,7 @@ import itertools
 import pytest
 
 from gear_rig_sim.model import tooth_stiffness as ts
-from gear_rig_sim.model.params import load_params
+from gear_rig_sim.ros.params_file import load_params
 
 
 def test_paper_geometry_case_2_is_near_the_paper_stiffness() -> None:

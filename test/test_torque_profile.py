@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from gear_rig_sim.errors import ConfigError
-from gear_rig_sim.model.params import load_params
 from gear_rig_sim.model.simulator import Simulator
 from gear_rig_sim.model.steady_state import steady_speed
 from gear_rig_sim.model.torque_profile import TorqueProfile
+from gear_rig_sim.ros.params_file import load_params
 
 STEADY = {"initial.state": "steady", "load.drive_torque": 20.0}
 

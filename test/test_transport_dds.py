@@ -1,7 +1,9 @@
 """The ``dds`` side: wire format against rosbags' CDR, ROS 2 naming, QoS, USER_DATA, loopback.
 
 Every DDS participant made here uses the configuration ``ROS_AUTOMATIC_DISCOVERY_RANGE=
-LOCALHOST`` gives (127.0.0.1 only, no multicast) and the domain id of this test process.
+LOCALHOST`` gives (127.0.0.1 only, no multicast) and the domain id of this test process. The
+tests that run participants (``integration``) wait for discovery and delivery with generous
+deadlines; the rest are the wire format and configuration, in this process only.
 """
 
 from __future__ import annotations
@@ -18,9 +20,9 @@ from cyclonedds.builtin import BuiltinDataReader, BuiltinTopicDcpsParticipant, B
 from cyclonedds.domain import DomainParticipant
 from cyclonedds.qos import Policy
 
+from gear_rig_sim.messages import interface as m
+from gear_rig_sim.messages.interface import TOPICS, TYPESTORE, TopicSpec
 from gear_rig_sim.model.channels import N_CHANNELS
-from gear_rig_sim.ros import messages as m
-from gear_rig_sim.ros.messages import TOPICS, TYPESTORE, TopicSpec
 from gear_rig_sim.ros.transport import dds
 from gear_rig_sim.ros.transport.base import resolve_backend, resolve_topic
 from gear_rig_sim.ros.transport.discovery import (
@@ -44,6 +46,8 @@ JAZZY_GOLDEN_HASHES = {
 }
 
 DOMAIN = int(os.environ["ROS_DOMAIN_ID"])
+#: Deadline of each wait, wall s: generous, reached only by a middleware that hangs.
+DEADLINE = 60.0
 
 
 def _samples() -> dict[str, list[object]]:
@@ -190,12 +194,13 @@ def pair() -> tuple[dds.DdsTransport, dds.DdsTransport]:
     rig.shutdown()  # harmless to repeat
 
 
-def _spin_until(transport: dds.DdsTransport, done: object, timeout: float = 5.0) -> None:
+def _spin_until(transport: dds.DdsTransport, done: object, timeout: float = DEADLINE) -> None:
     end = time.monotonic() + timeout
     while not done() and time.monotonic() < end:  # type: ignore[operator]
         transport.spin_once(0.02)
 
 
+@pytest.mark.integration
 def test_publish_subscribe_in_process(pair: tuple[dds.DdsTransport, dds.DdsTransport]) -> None:
     rig, client = pair
     got: list[object] = []
@@ -207,7 +212,7 @@ def test_publish_subscribe_in_process(pair: tuple[dds.DdsTransport, dds.DdsTrans
     rig.create_subscription(cmd_spec, lambda msg: commands.append(msg.data))
     pub = rig.create_publisher(spec)
     data = np.arange(N_CHANNELS * 40, dtype=float).reshape(N_CHANNELS, 40)
-    deadline = time.monotonic() + 5.0
+    deadline = time.monotonic() + DEADLINE
     while not got and time.monotonic() < deadline:
         pub.publish(m.signals_msg(data))
         _spin_until(client, lambda: bool(got), 0.2)
@@ -219,14 +224,21 @@ def test_publish_subscribe_in_process(pair: tuple[dds.DdsTransport, dds.DdsTrans
     assert commands and commands[0] == 20.0
 
 
+@pytest.mark.integration
 def test_timers_run_from_spin(pair: tuple[dds.DdsTransport, dds.DdsTransport]) -> None:
     rig, _ = pair
     calls: list[float] = []
     created = rig.now()
-    timer = rig.create_timer(0.01, lambda: calls.append(rig.now()))
-    rig.create_timer(0.15, rig.request_stop)
+
+    def tick() -> None:
+        calls.append(rig.now())
+        if len(calls) == 5:
+            rig.request_stop()
+
+    timer = rig.create_timer(0.01, tick)
+    rig.create_timer(DEADLINE, rig.request_stop)  # a second timer: the deadline
     rig.spin()
-    assert len(calls) >= 5
+    assert len(calls) == 5  # spin ran the timer until it stopped the loop
     # never early: the k-th call comes at least k periods after the timer was made (a loaded
     # machine may skip periods, as rcl timers do, but never adds any)
     assert all(t >= created + k * 0.01 for k, t in enumerate(calls, start=1))
@@ -235,6 +247,7 @@ def test_timers_run_from_spin(pair: tuple[dds.DdsTransport, dds.DdsTransport]) -
         rig.create_timer(0.0, lambda: None)
 
 
+@pytest.mark.integration
 def test_graph_sees_ros_names_types_and_hashes(pair: tuple[dds.DdsTransport, dds.DdsTransport]) -> None:
     rig, client = pair
     rig.create_publisher(TOPICS["joint_states"])
@@ -242,7 +255,7 @@ def test_graph_sees_ros_names_types_and_hashes(pair: tuple[dds.DdsTransport, dds
     reader = BuiltinDataReader(client.participant, BuiltinTopicDcpsPublication)
     participants = BuiltinDataReader(client.participant, BuiltinTopicDcpsParticipant)
     seen: dict[str, object] = {}
-    deadline = time.monotonic() + 5.0
+    deadline = time.monotonic() + DEADLINE
     while len(seen) < 3 and time.monotonic() < deadline:
         for sample in reader.take(N=100):
             if getattr(sample, "participant_key", None) == rig.participant.guid:
@@ -258,6 +271,7 @@ def test_graph_sees_ros_names_types_and_hashes(pair: tuple[dds.DdsTransport, dds
     assert enclave and enclave[0].qos[Policy.Userdata].data == b"enclave=/;"
 
 
+@pytest.mark.integration
 def test_a_second_domain_config_in_one_process_is_refused(pair: tuple[dds.DdsTransport, dds.DdsTransport]) -> None:
     with pytest.raises(dds.TransportError, match="another configuration"):
         other = loopback_config().replace("<Domain>", "<Domain><General/>", 1)
@@ -265,6 +279,7 @@ def test_a_second_domain_config_in_one_process_is_refused(pair: tuple[dds.DdsTra
     assert isinstance(pair[0].participant, DomainParticipant)
 
 
+@pytest.mark.integration
 def test_fast_path_interoperates_with_cyclonedds_own_serializer(
     pair: tuple[dds.DdsTransport, dds.DdsTransport],
 ) -> None:
@@ -283,7 +298,7 @@ def test_fast_path_interoperates_with_cyclonedds_own_serializer(
     rig.create_subscription(spec, ours.append)
     pub = rig.create_publisher(spec)
     value = m.joint_state_msg(1.5, (1.0, -2.0), (3.0, -4.0), (20.0, -1.0))
-    deadline = time.monotonic() + 5.0
+    deadline = time.monotonic() + DEADLINE
     plain: list[object] = []
     while (not plain or not ours) and time.monotonic() < deadline:
         pub.publish(value)

@@ -3,9 +3,13 @@
 - Parameter services of a running rig, from a separate rclpy client node: list, get,
   describe, live changes, refusals with reasons, overrides and remapping at start.
 - ``--ros-args`` errors as the CLI's one-line error.
-- SIGINT and SIGTERM at start-up and while running, on both sides: exit 0, the rig's own log
+- SIGINT, SIGTERM and SIGHUP at start-up and while running, on both sides: exit 0, the rig's own log
   lines only, the recording complete.
 - The module type-checks against rclpy's own (typed) sources.
+
+The rig's responses are judged by simulated time (the sample times and the drive torque on
+``~/signals``, the ``t = `` of its status line) and waited for with generous deadlines, so
+a slow or loaded host changes how long the tests take, not what they see.
 
 Every process runs with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and this test run's
 ``ROS_DOMAIN_ID`` (``conftest.py``).
@@ -24,23 +28,41 @@ from typing import Any
 
 import numpy as np
 import pytest
-from rig_helpers import HAVE_RCLPY, ROOT, RclpyClient, rig_env, start_rig, stop_rig, unique_domain
+from rig_helpers import HAVE_RCLPY, ROOT, RclpyClient, rig_env, start_rig, stop_rig, unique_domain, wait_until
+
+from gear_rig_sim.model.channels import INDEX
 
 pytestmark = pytest.mark.skipif(
     not HAVE_RCLPY, reason="the ROS 2 Jazzy wheels (setup.py extra 'ros') are not installed"
 )
 
 STEADY_20 = 20.0 / (0.1 + 0.1 * (0.0188 / 0.0282) ** 2)  # 138.46 rad/s
+RATE = 50_000.0
+#: Deadline of each wait, wall s: generous, reached only by a rig or middleware that hangs.
+DEADLINE = 120.0
 
 #: A line the rig itself logs: rclpy's console format, on either side.
 LOG_LINE = re.compile(r"^\[(INFO|WARN|ERROR)\] \[\d+\.\d+\] \[[\w.]+\]: ")
 
 
-def _speed(client: RclpyClient, since: float) -> float:
-    """Mean pinion speed (rad/s) of the ``~/signals`` samples received after ``since`` (Unix s)."""
+def _samples(client: RclpyClient) -> np.ndarray:
+    """Every ``~/signals`` sample received so far (channels x samples)."""
     with client.lock:
-        blocks = [b for t, b in client.received.signals if t > since]
-    return float(np.concatenate([b[9] for b in blocks]).mean())
+        return np.concatenate([block for _, block in client.received.signals], axis=1)
+
+
+def _speed(client: RclpyClient, start: float, end: float = np.inf) -> float:
+    """Mean pinion speed (rad/s) of the samples received with simulated time in [start, end)."""
+    data = _samples(client)
+    t = data[INDEX["t"]]
+    speed = data[INDEX["dtheta1"]][(t >= start) & (t < end)]
+    assert speed.size, f"no samples in [{start}, {end})"
+    return float(speed.mean())
+
+
+def _sim(client: RclpyClient) -> float:
+    with client.lock:
+        return float(client.received.sim_time())
 
 
 @pytest.fixture(scope="module")
@@ -62,6 +84,7 @@ def rig(tmp_path_factory: pytest.TempPathFactory) -> Any:
         stop_rig(proc, 5.0)
 
 
+@pytest.mark.integration
 def test_namespace_and_start_overrides(rig: Any) -> None:
     _proc, client, params, _ = rig
     graph = client.graph_of("/lab/gear_rig", "/lab/gear_rig/signals")
@@ -71,6 +94,7 @@ def test_namespace_and_start_overrides(rig: Any) -> None:
     assert value.values[1].string_value == "steady" and value.values[2].integer_value == 20
 
 
+@pytest.mark.integration
 def test_list_and_describe(rig: Any) -> None:
     from gear_rig_sim.model.params import SCHEMA
 
@@ -83,43 +107,53 @@ def test_list_and_describe(rig: Any) -> None:
     assert described[0].additional_constraints == "positive"
 
 
+@pytest.mark.integration
 def test_live_torque_changes_the_speed_and_bad_changes_are_refused(rig: Any) -> None:
     from rclpy.parameter import Parameter
 
     proc, client, params, log = rig
-    assert client.wait_for(lambda r: len(r.signals) > 20, 30.0)
-    assert _speed(client, time.time() - 0.3) == pytest.approx(STEADY_20, rel=0.01)
+    assert client.wait_for(lambda r: len(r.signals) > 20 and r.sim_time() >= 0.3, DEADLINE, proc)
+    data = _samples(client)
+    assert np.all(data[INDEX["drive_torque"]] == 20.0)  # -p load.drive_torque:=20 from the start
+    assert _speed(client, data[INDEX["t"], -1] - 0.3) == pytest.approx(STEADY_20, rel=0.01)  # started steady
     # an INTEGER for a double parameter (what `ros2 param set ... 30` sends) is that double
+    asked = _sim(client)
     result = client.call(params.set_parameters([Parameter("load.drive_torque", Parameter.Type.INTEGER, 30)]))
     assert result.results[0].successful, result.results[0].reason
-    set_at = time.time()
-    assert client.wait_for(lambda r: r.signals[-1][0] > set_at + 1.0, 10.0)
-    assert _speed(client, set_at + 0.5) == pytest.approx(1.5 * STEADY_20, rel=0.01)
+    # the change takes effect at a sample: found by simulated time; 0.5 s later the speed has settled
+    assert client.wait_for(lambda r: bool(np.any(r.signals[-1][1][INDEX["drive_torque"]] == 30.0)), DEADLINE, proc)
+    data = _samples(client)
+    changed = data[INDEX["t"], np.flatnonzero(data[INDEX["drive_torque"]] == 30.0)[0]]
+    assert changed > asked and np.all(data[INDEX["drive_torque"]][data[INDEX["t"]] >= changed] == 30.0)
+    assert client.wait_for(lambda r: r.sim_time() >= changed + 1.0, DEADLINE, proc)
+    assert _speed(client, changed + 0.5) == pytest.approx(1.5 * STEADY_20, rel=0.01)
     refused = {
-        "negative mass": (Parameter("pinion.mass", Parameter.Type.DOUBLE, -1.0), "must be positive"),
-        "string for a number": (Parameter("pinion.mass", Parameter.Type.STRING, "heavy"), "type"),
-        "torque out of range": (Parameter("load.drive_torque", Parameter.Type.DOUBLE, 500.0), "max_torque"),
-        "not live": (Parameter("pinion.mass", Parameter.Type.DOUBLE, 0.1), "cannot change while the rig runs"),
+        "no such tooth": (Parameter("fault.tooth", Parameter.Type.INTEGER, 50), "not a tooth of the pinion"),
+        "string for a number": (Parameter("load.drive_torque", Parameter.Type.STRING, "heavy"), "type"),
+        "torque out of range": (Parameter("load.drive_torque", Parameter.Type.DOUBLE, 500.0), "out of range"),
+        "not live": (Parameter("pinion.mass", Parameter.Type.DOUBLE, 0.1), "read-only"),
     }
     for what, (parameter, reason) in refused.items():
         answer = client.call(params.set_parameters([parameter])).results[0]
         assert not answer.successful, what
         assert reason in answer.reason, (what, answer.reason)
     assert proc.poll() is None  # the rig runs on
-    after = time.time()
-    assert client.wait_for(lambda r: r.signals[-1][0] > after + 0.5, 10.0)
+    after = _sim(client)
+    assert client.wait_for(lambda r: r.sim_time() >= after + 0.5, DEADLINE, proc)
+    assert np.all(_samples(client)[INDEX["drive_torque"]][-1000:] == 30.0)  # none of the refused took
     value = client.call(params.get_parameters(["pinion.mass", "load.drive_torque"])).values
     assert value[0].double_value == 0.0784 and value[1].double_value == 30.0
     assert "parameters set: load.drive_torque = 30.0" in log.read_text(errors="replace")
 
 
-def _run_cli(*args: str, timeout: float = 60.0) -> subprocess.CompletedProcess[str]:
+def _run_cli(*args: str, timeout: float = DEADLINE) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [sys.executable, "-m", "gear_rig_sim.cli", "run", *args], cwd=ROOT, env=rig_env(unique_domain()),
         capture_output=True, text=True, timeout=timeout, check=False,
     )
 
 
+@pytest.mark.integration
 @pytest.mark.parametrize(
     ("ros_args", "message"),
     [
@@ -142,17 +176,26 @@ def test_ros_args_errors_are_one_line(backend: str, ros_args: list[str], message
     assert result.stdout == ""
 
 
-def _catches_sigterm(pid: int) -> bool:
-    """Whether process ``pid`` has a handler for SIGTERM installed."""
+def _catches(pid: int, signum: int) -> bool:
+    """Whether process ``pid`` has a handler for ``signum`` installed."""
     for line in Path(f"/proc/{pid}/status").read_text().splitlines():
         if line.startswith("SigCgt:"):
-            return bool(int(line.split()[1], 16) & (1 << (signal.SIGTERM - 1)))
+            return bool(int(line.split()[1], 16) & (1 << (signum - 1)))
     return False
 
 
+#: The rig's status line: ``[INFO] [...] [gear_rig]: t = 1.003 s, real-time factor ...``.
+STATUS = re.compile(r"\]: t = (\d+\.\d+) s, real-time factor")
+#: The rig's last line: the simulated time it stopped at and the samples it published.
+STOPPED = re.compile(r"rig stopped at t = (\d+\.\d+) s after (\d+) samples")
+
+
+@pytest.mark.integration
 @pytest.mark.parametrize("backend", ["rclpy", "dds"])
 @pytest.mark.parametrize("when", ["start-up", "running"])
-@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+@pytest.mark.parametrize(
+    "signum", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP], ids=["SIGINT", "SIGTERM", "SIGHUP"]
+)
 def test_signals_stop_cleanly(tmp_path: Path, backend: str, when: str, signum: int) -> None:
     from gear_rig_sim.recording.dataset import load
 
@@ -163,18 +206,18 @@ def test_signals_stop_cleanly(tmp_path: Path, backend: str, when: str, signum: i
         command=[sys.executable, "-m", "gear_rig_sim.cli", "run"],
     )
     if when == "start-up":
-        # the moment the command has installed its SIGTERM handler (SigCgt in /proc): the
+        # the moment the command has installed its handler of the signal (SigCgt in /proc): the
         # middleware and the kernel are still loading then (a signal before the interpreter
         # runs any code of ours kills any Python program)
-        deadline = time.monotonic() + 30.0
-        while not _catches_sigterm(proc.pid) and time.monotonic() < deadline:
+        deadline = time.monotonic() + DEADLINE
+        while not _catches(proc.pid, signum) and time.monotonic() < deadline:
             time.sleep(0.005)
     else:
-        deadline = time.monotonic() + 60.0
-        while "running on" not in log.read_text(errors="replace") and time.monotonic() < deadline:
-            time.sleep(0.1)
-        time.sleep(1.5)
-    status = stop_rig(proc, 30.0, signum)
+        # running: it has logged its first status line (its first /diagnostics, a second in),
+        # so it has computed and recorded samples up to the simulated time that line names
+        assert wait_until(lambda: STATUS.search(log.read_text(errors="replace")) is not None, DEADLINE, proc), \
+            log.read_text(errors="replace")
+    status = stop_rig(proc, 60.0, signum)
     text = log.read_text(errors="replace")
     assert status == 0, text
     stray = [line for line in text.splitlines() if not LOG_LINE.match(line)]
@@ -186,9 +229,16 @@ def test_signals_stop_cleanly(tmp_path: Path, backend: str, when: str, signum: i
         data = load(record)
         assert data.complete
         if when == "running":
-            assert data.samples["t"].size > 50_000
+            # everything the rig says it published is in the recording, up to where it stopped
+            status_line, stopped = STATUS.search(text), STOPPED.search(text)
+            assert status_line is not None and stopped is not None, text
+            t = data.samples["t"]
+            assert t.size == int(stopped.group(2)) > 0
+            assert f"{t[-1] + 1.0 / RATE:.6f}" == stopped.group(1)
+            assert t[-1] >= float(status_line.group(1)) - 1.0 / RATE - 1e-3  # the status line's t, rounded to ms
 
 
+@pytest.mark.linter
 def test_rclpy_side_type_checks_against_rclpy_sources(tmp_path: Path) -> None:
     """mypy (a test dependency: no skipping) reads rclpy's own typed sources (py.typed)."""
     assert importlib.util.find_spec("mypy") is not None, "mypy is a test dependency"

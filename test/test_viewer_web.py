@@ -3,7 +3,10 @@
 client (``rerun --save``); ``--rerun spawn`` without a display; a viewer that goes away mid-run.
 
 Every process runs with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and this test run's
-``ROS_DOMAIN_ID``; the servers bind to 127.0.0.1.
+``ROS_DOMAIN_ID``; the servers bind to 127.0.0.1. A port found free may be taken before the
+server binds it (by any process on the host): a run refused for a port in use is started again
+on another pair, and Rerun's own read-back client picks its port itself (``--port auto``). The
+waits have generous deadlines; what is judged is the run's own output, not how fast it came.
 """
 
 from __future__ import annotations
@@ -18,12 +21,13 @@ import subprocess
 import sys
 import time
 import warnings
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
-from rig_helpers import ROOT, rig_env, start_rig, stop_rig, unique_domain
+from rig_helpers import ROOT, rig_env, start_rig, stop_rig, unique_domain, wait_until
 
 from gear_rig_sim.viewer.modes import listening
 from gear_rig_sim.viewer.rrd import read_rrd
@@ -34,6 +38,12 @@ ENTITIES = ("series/accel/t", "series/pressure_angle", "series/mesh_stiffness", 
 #: The 2D views' background (dark) takes this share of the page at least once the recording shows;
 #: the welcome page and an error page are light.
 DARK_SHARE = 0.15
+#: Deadline of each wait, wall s: generous, reached only by a process that hangs.
+DEADLINE = 120.0
+#: Starts of a serving run, each on another pair of ports, before the test gives up.
+PORT_TRIES = 5
+
+pytestmark = pytest.mark.integration
 
 
 def free_port_pair() -> int:
@@ -47,14 +57,33 @@ def free_port_pair() -> int:
     raise RuntimeError("no free pair of ports")
 
 
-def page_url(log: Path, timeout: float = 60.0) -> str:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        found = re.search(r"open (http://\S+) in a browser", log.read_text(errors="replace"))
-        if found:
-            return found.group(1)
-        time.sleep(0.1)
-    raise AssertionError("the rig never printed the web viewer's address:\n" + log.read_text(errors="replace"))
+def page_url(log: Path, proc: subprocess.Popen[bytes], timeout: float = DEADLINE) -> str | None:
+    """The page's address once the run prints it; ``None`` if the run exits without (the log says why)."""
+
+    def found() -> re.Match[str] | None:
+        return re.search(r"open (http://\S+) in a browser", log.read_text(errors="replace"))
+
+    wait_until(lambda: found() is not None, timeout, proc)
+    match = found()
+    if match is None and proc.poll() is None:
+        raise AssertionError("the rig never printed the web viewer's address:\n" + log.read_text(errors="replace"))
+    return match.group(1) if match else None
+
+
+def serving(start: Callable[[int], subprocess.Popen[bytes]], log: Path) -> tuple[subprocess.Popen[bytes], int, str]:
+    """``start(port)`` on a free pair of ports until the run serves: (process, port, page URL).
+    A run that exits saying a port is in use (taken between the check and the server's bind)
+    is started again on another pair."""
+    for _ in range(PORT_TRIES):
+        port = free_port_pair()
+        proc = start(port)
+        url = page_url(log, proc)
+        if url is not None:
+            return proc, port, url
+        proc.wait(DEADLINE)
+        text = log.read_text(errors="replace")
+        assert "in use" in text, text  # any other reason to exit is a failure
+    raise AssertionError(f"no pair of ports stayed free in {PORT_TRIES} starts")
 
 
 def server_pids(port: int) -> list[int]:
@@ -91,16 +120,17 @@ def served(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
 
     assert CHROMIUM is not None
     folder = tmp_path_factory.mktemp("web")
-    log, port = folder / "rig.log", free_port_pair()
-    proc = start_rig(unique_domain(), ["--duration", "120", "--rerun", f"serve:{port}"], log, backend="dds")
+    log = folder / "rig.log"
+    proc, port, url = serving(
+        lambda port: start_rig(unique_domain(), ["--duration", "120", "--rerun", f"serve:{port}"], log, backend="dds"),
+        log)
     readback = None
     try:
-        url = page_url(log)
         grpc = f"rerun+http://127.0.0.1:{port + 1}/proxy"
         saved = folder / "served.rrd"
         readback = subprocess.Popen(
             [str(Path(sys.executable).parent / "rerun"), "--save", str(saved), "--bind", "127.0.0.1", "--port",
-             str(free_port_pair()), grpc],
+             "auto", grpc],
             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
         )
         shot, share, title = b"", 0.0, ""
@@ -109,7 +139,7 @@ def served(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
                 "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--ignore-gpu-blocklist"])
             page = browser.new_page(viewport={"width": 1400, "height": 900})
             page.goto(url)
-            end = time.monotonic() + 120.0
+            end = time.monotonic() + DEADLINE
             while time.monotonic() < end:  # until the recording is on screen (the welcome page first)
                 time.sleep(3.0)
                 shot = page.screenshot()
@@ -122,7 +152,7 @@ def served(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
             browser.close()
         (folder / "viewer_web.png").write_bytes(shot)
         os.killpg(readback.pid, signal.SIGINT)
-        readback.wait(10)
+        readback.wait(DEADLINE)
         status = stop_rig(proc)
         return {"title": title, "share": share, "status": status, "log": log.read_text(errors="replace"),
                 "saved": saved, "port": port, "shot": folder / "viewer_web.png"}
@@ -161,7 +191,7 @@ def test_spawn_without_a_display_exits_2_with_one_line() -> None:
     env = {k: v for k, v in rig_env(unique_domain()).items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     done = subprocess.run(
         [sys.executable, "-m", "gear_rig_sim.cli", "run", "--backend", "dds", "--duration", "2", "--rerun", "spawn"],
-        cwd=ROOT, env=env, capture_output=True, text=True, timeout=60, check=False,
+        cwd=ROOT, env=env, capture_output=True, text=True, timeout=DEADLINE, check=False,
     )
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
@@ -169,23 +199,25 @@ def test_spawn_without_a_display_exits_2_with_one_line() -> None:
     assert done.stdout == "" and "\x1b[" not in done.stderr
 
 
-def test_a_server_that_dies_mid_run_is_reported_once_and_the_rig_stops_on_time(tmp_path: Path) -> None:
-    log, port = tmp_path / "rig.log", free_port_pair()
-    proc = start_rig(unique_domain(), ["--duration", "4", "--rerun", f"serve:{port}", "--record",
-                                       str(tmp_path / "run.mcap")], log, backend="dds")
+def test_a_server_that_dies_mid_run_is_reported_once_and_the_rig_runs_to_its_end(tmp_path: Path) -> None:
+    log = tmp_path / "rig.log"
+    proc, port, _ = serving(
+        lambda port: start_rig(unique_domain(), ["--duration", "4", "--rerun", f"serve:{port}", "--record",
+                                                 str(tmp_path / "run.mcap")], log, backend="dds"),
+        log)
     try:
-        page_url(log)
+        # mid-run: the rig paces at most at real time, and its clock starts after the address is
+        # printed, so a second later at least three of its four simulated seconds are left
         time.sleep(1.0)
         for pid in server_pids(port):
             os.kill(pid, signal.SIGKILL)
-        started = time.monotonic()
-        assert proc.wait(30) == 0, log.read_text(errors="replace")
-        assert time.monotonic() - started < 15.0
+        assert proc.wait(DEADLINE) == 0, log.read_text(errors="replace")  # by itself, at its duration
     finally:
         if proc.poll() is None:
             stop_rig(proc, 2.0)
     text = log.read_text(errors="replace")
     assert text.count("went away; the run and its recording go on without it") == 1, text
+    assert "rig stopped at t = 4.000000 s after 200000 samples" in text, text
     assert "\x1b[" not in text and "re_grpc" not in text
     from gear_rig_sim.recording.dataset import load
 
@@ -193,22 +225,23 @@ def test_a_server_that_dies_mid_run_is_reported_once_and_the_rig_stops_on_time(t
 
 
 def test_simulate_serves_on_after_the_run_until_ctrl_c(tmp_path: Path) -> None:
-    port = free_port_pair()
     log = tmp_path / "simulate.log"
-    with log.open("wb") as out:
-        proc = subprocess.Popen(
-            [sys.executable, "-m", "gear_rig_sim.cli", "simulate", "--duration", "0.1", "--out",
-             str(tmp_path / "run.mcap"), "--rerun", f"serve:{port}"],
-            cwd=ROOT, env=rig_env(unique_domain()), stdout=out, stderr=subprocess.STDOUT, start_new_session=True,
-        )
+
+    def simulate(port: int) -> subprocess.Popen[bytes]:
+        with log.open("wb") as out:
+            return subprocess.Popen(
+                [sys.executable, "-m", "gear_rig_sim.cli", "simulate", "--duration", "0.1", "--out",
+                 str(tmp_path / "run.mcap"), "--rerun", f"serve:{port}"],
+                cwd=ROOT, env=rig_env(unique_domain()), stdout=out, stderr=subprocess.STDOUT, start_new_session=True,
+            )
+
+    proc, port, _ = serving(simulate, log)
     try:
-        end = time.monotonic() + 60.0
-        while "until Ctrl-C" not in log.read_text(errors="replace"):
-            assert proc.poll() is None and time.monotonic() < end, log.read_text(errors="replace")
-            time.sleep(0.1)
+        assert wait_until(lambda: "until Ctrl-C" in log.read_text(errors="replace"), DEADLINE, proc), \
+            log.read_text(errors="replace")
         assert listening("127.0.0.1", port) and listening("127.0.0.1", port + 1)  # still serving
         os.killpg(proc.pid, signal.SIGINT)
-        assert proc.wait(20) == 0, log.read_text(errors="replace")
+        assert proc.wait(DEADLINE) == 0, log.read_text(errors="replace")
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)

@@ -15,17 +15,30 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "at the default and the realistic SNR",
     )
     cmd.add_argument("--doc", type=Path, help="rewrite the generated block of this Markdown file (docs/datasets.md)")
+    cmd.add_argument("--figures", type=Path, help="draw the figures into this folder (default with --doc: the "
+                     "document's figures/ folder)")
     cmd.add_argument("--quiet", action="store_true", help="no progress bar")
     cmd.set_defaults(handler=datasets_command)
 
 
 def datasets_command(args: argparse.Namespace) -> int:
     """Run the benchmark; print how many faults each indicator separates."""
+    from gear_rig_sim.cli.options import check_creatable
+    from gear_rig_sim.plotting import pyplot
     from gear_rig_sim.progress import ProgressBar
-    from gear_rig_sim.sweeps import benchmark as bm
+    from gear_rig_sim.reports import datasets as bm
+    from gear_rig_sim.reports import datasets_figures
 
     if args.doc is not None and not args.doc.is_file():
         raise ConfigError("--doc", f"{args.doc}: no such file")
+    figures: Path | None = args.figures
+    if figures is None and args.doc is not None:
+        figures = args.doc.parent / "figures"
+    if figures is not None:
+        if figures.exists() and not figures.is_dir():
+            raise ConfigError("--figures", f"{figures} is a file; the figures go into a folder")
+        check_creatable(figures, "--figures")
+        pyplot()  # matplotlib is there, before the runs
     bar = ProgressBar("datasets", "runs", enabled=not args.quiet, counts=True)
     result = bm.benchmark(progress=bar)
     if args.doc is not None:
@@ -37,6 +50,9 @@ def datasets_command(args: argparse.Namespace) -> int:
             print(f"{setting}, {channel}: faults separated of {faults}: {counts}")
     if args.doc is not None:
         print(f"table written to {args.doc}")
+    if figures is not None:
+        for path in datasets_figures.draw(result, figures):
+            print(f"figure written to {path}")
     return 0
 
 

@@ -1,4 +1,4 @@
-"""``gear-rig-sim``: the command line (DESIGN.md contract), one module per subcommand.
+"""``gear-rig-sim``: the command line (docs/interfaces.md), one module per subcommand.
 
 Subcommands import their heavy modules (numba kernels, middleware, rerun) only when they run,
 so ``gear-rig-sim --help`` is instant. Bad input exits with status 2 and one line naming the
@@ -12,13 +12,15 @@ import sys
 from collections.abc import Sequence
 
 from gear_rig_sim import __version__
-from gear_rig_sim.cli import datasets, reproduce, run, simulate, sweep
-from gear_rig_sim.cli.options import PROG, dispatch, split_ros_args
+from gear_rig_sim.cli.options import PROG, OneLineParser, dispatch, split_ros_args
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of every subcommand."""
-    parser = argparse.ArgumentParser(
+    """The argument parser of every subcommand (their modules imported here: importing this
+    one stays light, so that even a Ctrl-C while it loads is answered by :func:`main`)."""
+    from gear_rig_sim.cli import datasets, reproduce, run, simulate, sweep
+
+    parser = OneLineParser(
         prog=PROG, description="Virtual spur gear test rig: simulate, run live, sweep, reproduce the paper."
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
@@ -32,13 +34,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``gear-rig-sim`` console script."""
-    own, ros_args = split_ros_args(sys.argv[1:] if argv is None else argv)
-    parser = build_parser()
-    args = parser.parse_args(own)
-    if ros_args and args.command != "run":
-        parser.error(f"--ros-args belong to 'run' only, not to '{args.command}'")
-    args.ros_args = ros_args
+    """Entry point of the ``gear-rig-sim`` console script; a Ctrl-C before the command has
+    its own handlers (while the modules load) is one line and exit status 130."""
+    try:
+        own, ros_args = split_ros_args(sys.argv[1:] if argv is None else argv)
+        parser = build_parser()
+        args = parser.parse_args(own)
+        if ros_args and args.command != "run":
+            parser.error(f"--ros-args belong to 'run' only, not to '{args.command}'")
+        args.ros_args = ros_args
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
     return dispatch(args)
 
 

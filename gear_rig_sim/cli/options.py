@@ -4,13 +4,17 @@ the dispatch that turns errors into one line and an exit status."""
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, NoReturn
 
 from gear_rig_sim.errors import ConfigError, GearRigError, SimulationError
-from gear_rig_sim.model.params import Parameters
+
+if TYPE_CHECKING:  # the parsers are built without numpy: --help and a Ctrl-C at start stay instant
+    from gear_rig_sim.model.params import Parameters
 
 PROG = "gear-rig-sim"
 OUTPUT_SUFFIXES = (".csv", ".npz", ".mcap")
@@ -32,9 +36,18 @@ def add_rerun_option(parser: argparse.ArgumentParser) -> None:
              "save:FILE.rrd | connect[:URL] (default: off)")
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line (argparse prints the whole usage,
+    several lines for the longer commands, before its error) and exit with status 2."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def resolve_params(args: argparse.Namespace) -> Parameters:
     """Defaults, the --config file, --set overrides and the command's own options."""
-    from gear_rig_sim.model.params import load_params, parse_overrides
+    from gear_rig_sim.model.params import parse_overrides
+    from gear_rig_sim.ros.params_file import load_params
 
     overrides = parse_overrides(args.overrides)
     if getattr(args, "model", None):
@@ -44,6 +57,24 @@ def resolve_params(args: argparse.Namespace) -> Parameters:
     if getattr(args, "sample_rate", None) is not None:
         overrides["output.sample_rate"] = args.sample_rate
     return load_params(args.config, overrides)
+
+
+def check_duration(duration: float, params: Parameters) -> int:
+    """The output samples in ``--duration`` s; refused unless a positive, finite number of
+    seconds (at most :data:`~gear_rig_sim.model.sections.TIME_LIMIT`) that holds a sample."""
+    from gear_rig_sim.model.channels import samples_in
+    from gear_rig_sim.model.sections import TIME_LIMIT
+
+    if not (math.isfinite(duration) and duration > 0):
+        raise ConfigError("--duration", f"must be a positive number of seconds (got {duration})")
+    if duration > TIME_LIMIT:
+        raise ConfigError("--duration", f"{duration:g} s is more than {TIME_LIMIT:g} s (115 days) of simulated time")
+    samples = samples_in(duration, params.sample_period)
+    if samples == 0:
+        raise ConfigError(
+            "--duration", f"{duration:g} s holds no output sample (the sample period is {params.sample_period:g} s)"
+        )
+    return samples
 
 
 def check_output(
@@ -154,9 +185,11 @@ def dispatch(args: argparse.Namespace) -> int:
 __all__ = [
     "OUTPUT_SUFFIXES",
     "PROG",
+    "OneLineParser",
     "add_config_options",
     "add_rerun_option",
     "check_creatable",
+    "check_duration",
     "check_output",
     "check_rerun",
     "check_writable_folder",

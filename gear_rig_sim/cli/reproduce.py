@@ -25,12 +25,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def reproduce_command(args: argparse.Namespace) -> int:
     """Draw the figures, print the verdicts on the paper's conclusions."""
+    from gear_rig_sim.paper import cases
     from gear_rig_sim.paper import reproduce as rp
+    from gear_rig_sim.reports import reproduction
 
-    dt = rp.DEFAULT_DT if args.dt is None else args.dt
+    dt = cases.DEFAULT_DT if args.dt is None else args.dt
     if not (math.isfinite(dt) and dt > 0):
         raise ConfigError("--dt", f"must be a positive number of seconds (got {args.dt})")
-    figures: tuple[int, ...] = rp.FIGURES
+    figures: tuple[int, ...] = cases.FIGURES
     if args.figures:
         try:
             figures = tuple(int(f) for f in args.figures.split(","))
@@ -43,10 +45,12 @@ def reproduce_command(args: argparse.Namespace) -> int:
     check_creatable(out, "--out")
     if args.doc is not None and not args.doc.is_file():
         raise ConfigError("--doc", f"{args.doc}: no such file")
-    settings = rp.Settings.quick(dt, not args.quiet) if args.quick else rp.Settings(dt=dt, show_progress=not args.quiet)
+    show = not args.quiet
+    settings = cases.Settings.quick(dt, show) if args.quick else cases.Settings(dt=dt, show_progress=show)
     result = rp.reproduce(settings, args.out, figures)
+    reproduction.write_key_numbers(result, args.out)
     if args.doc is not None:
-        rp.update_document(args.doc, result)
+        reproduction.update_document(args.doc, result)
     for verdict in result.verdicts:
         print(f"conclusion {verdict.number}: {'holds' if verdict.holds else 'does not hold'}: {verdict.evidence}")
     for verdict in result.physical_verdicts:

@@ -14,15 +14,22 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import itertools
 import logging
+import os
+import re
 import sys
+import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar, cast
 
 from gear_rig_sim.cli.options import (
+    PROG,
+    OneLineParser,
     add_config_options,
     add_rerun_option,
+    check_duration,
     check_output,
     check_rerun,
     dispatch,
@@ -31,9 +38,9 @@ from gear_rig_sim.cli.options import (
 )
 from gear_rig_sim.errors import ConfigError
 from gear_rig_sim.interrupts import StopRequest, stop_on_signals
-from gear_rig_sim.model.params import Parameters
 
 if TYPE_CHECKING:
+    from gear_rig_sim.model.params import Parameters
     from gear_rig_sim.ros.rig import RigSink, RigStats, SinkFactory
 
 #: The middleware sides (gear_rig_sim.ros.transport.base.BACKEND_CHOICES, kept here so that
@@ -56,6 +63,9 @@ def add_run_options(parser: argparse.ArgumentParser, default_backend: str) -> No
         help="stop after S simulated seconds (default: until SIGINT/SIGTERM)")
     parser.add_argument("--record", metavar="FILE.mcap", help="record every topic to a rosbag2-compatible MCAP file")
     add_rerun_option(parser)
+    parser.add_argument("--lifecycle", action="store_true",
+        help="a managed node (rclpy only): starts unconfigured; configure, activate, deactivate, cleanup "
+        "and shutdown through the lifecycle_msgs services; data flow only while active")
     parser.set_defaults(handler=run_command, ros_args=[])
     parser.epilog = ROS_ARGS_HELP
 
@@ -67,13 +77,33 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 class RosLogFormatter(logging.Formatter):
-    """rclpy's console format, ``[INFO] [1700000000.123456] [gear_rig]: text``, for the dds side."""
+    """rcutils' console format for the dds side: ``RCUTILS_CONSOLE_OUTPUT_FORMAT`` if set, else
+    rclpy's default ``[{severity}] [{time}] [{name}]: {message}`` (``[INFO] [1700000000.123456789]
+    [gear_rig]: text``), with rcutils' tokens severity, name, message, function_name, file_name,
+    line_number, time, time_as_nanoseconds and date_time_with_ms."""
 
     LEVELS: ClassVar[dict[str, str]] = {"WARNING": "WARN", "CRITICAL": "FATAL"}
+    DEFAULT = "[{severity}] [{time}] [{name}]: {message}"
+    TOKENS = re.compile(r"\{(severity|name|message|function_name|file_name|line_number|time|time_as_nanoseconds|"
+                        r"date_time_with_ms)\}")
+
+    def __init__(self, template: str | None = None) -> None:
+        super().__init__()
+        given = os.environ.get("RCUTILS_CONSOLE_OUTPUT_FORMAT") if template is None else template
+        self.template = given or self.DEFAULT
 
     def format(self, record: logging.LogRecord) -> str:
-        level = self.LEVELS.get(record.levelname, record.levelname)
-        return f"[{level}] [{record.created:.6f}] [{record.name}]: {record.getMessage()}"
+        seconds = int(record.created)
+        nanoseconds = int(round((record.created - seconds) * 1e9))
+        local = time.localtime(record.created)
+        values = {
+            "severity": self.LEVELS.get(record.levelname, record.levelname), "name": record.name,
+            "message": record.getMessage(), "function_name": record.funcName, "file_name": record.pathname,
+            "line_number": str(record.lineno), "time": f"{seconds}.{nanoseconds:09d}",
+            "time_as_nanoseconds": str(seconds * 1_000_000_000 + nanoseconds),
+            "date_time_with_ms": time.strftime("%Y-%m-%d %H:%M:%S", local) + f".{nanoseconds // 1_000_000:03d}",
+        }
+        return self.TOKENS.sub(lambda m: values[m.group(1)], self.template)
 
 
 def configure_logging() -> None:
@@ -92,8 +122,8 @@ def run_command(args: argparse.Namespace) -> int:
     stop = StopRequest()  # SIGINT/SIGTERM from here on stop the rig gracefully, even before it exists
     with stop_on_signals(stop.set):
         params = resolve_params(args)
-        if args.duration is not None and not (args.duration > 0 and args.duration < float("inf")):
-            raise ConfigError("--duration", f"must be a positive number of seconds (got {args.duration})")
+        if args.duration is not None:
+            check_duration(args.duration, params)
         if args.record:
             check_output(Path(args.record), overwrite=False, option="--record", overwrite_option=None)
         check_rerun(args.rerun)
@@ -101,7 +131,7 @@ def run_command(args: argparse.Namespace) -> int:
         config = str(args.config) if args.config else None
         factory = make_sinks(args.record, args.rerun, config) if (args.record or args.rerun) else None
         run_rig(params, backend=args.backend, duration=args.duration, ros_args=args.ros_args,
-                sink_factory=factory, stop=stop)
+                sink_factory=factory, stop=stop, lifecycle=args.lifecycle)
     return 0
 
 
@@ -114,6 +144,7 @@ def run_rig(
     transport_options: dict[str, Any] | None = None,
     sink_factory: SinkFactory | None = None,
     stop: StopRequest | None = None,
+    lifecycle: bool = False,
 ) -> RigStats:
     """Run the live rig until SIGINT/SIGTERM or ``duration`` simulated seconds.
 
@@ -133,9 +164,13 @@ def run_rig(
         transport_options: extra keyword arguments of the transport class.
         stop: a stop request whose signal handlers are already installed (default: install
             them here).
+        lifecycle: a managed node (:mod:`gear_rig_sim.ros.lifecycle`; ``rclpy`` only): the rig
+            is built on configure, runs while active; ``sinks`` are not allowed then (each
+            configuration makes its own through ``sink_factory``).
 
     Raises:
-        ConfigError: bad parameters (including ROS parameter overrides and ``--ros-args``).
+        ConfigError: bad parameters (including ROS parameter overrides and ``--ros-args``),
+            ``lifecycle`` on the ``dds`` side.
         TransportError: the middleware cannot be used.
         SimulationError: the model failed in a tick; the rig stopped first, its sinks closed.
     """
@@ -145,10 +180,13 @@ def run_rig(
     own_handlers = stop is None
     request = StopRequest() if stop is None else stop
     with stop_on_signals(request.set) if own_handlers else contextlib.nullcontext():
+        resolved = resolve_backend(backend)
         options = dict(transport_options or {})
         options.setdefault("args", ["gear_rig_node", *(ros_args or ())])
         options.setdefault("defaults", params)
-        transport = make_transport(resolve_backend(backend), options=options)
+        if lifecycle:
+            return _run_managed(params, resolved, options, duration, sinks, sink_factory, request)
+        transport = make_transport(resolved, options=options)
         every: list[RigSink] = list(sinks)
         try:
             params = transport.parameters(params)
@@ -164,8 +202,46 @@ def run_rig(
         return rig.run(duration)
 
 
+def _run_managed(
+    params: Parameters,
+    backend: str,
+    options: dict[str, Any],
+    duration: float | None,
+    sinks: Sequence[RigSink],
+    sink_factory: SinkFactory | None,
+    request: StopRequest,
+) -> RigStats:
+    """:func:`run_rig` as a managed node."""
+    from gear_rig_sim.ros.lifecycle import ManagedRig
+    from gear_rig_sim.ros.transport.base import ManagedTransport, make_transport
+
+    if backend != "rclpy":
+        raise ConfigError("--lifecycle", f"a managed node needs the rclpy backend (lifecycle_msgs services); "
+                          f"the {backend} side has none")
+    if sinks:
+        raise ConfigError("--lifecycle", "a managed node makes its sinks on each configure: give a sink factory")
+    transport = cast(ManagedTransport, make_transport(backend, options={**options, "lifecycle": True}))
+    try:
+        managed = ManagedRig(params, transport, sink_factory, duration)
+    except BaseException:
+        transport.shutdown()
+        raise
+    request.attach(managed)
+    return managed.run()
+
+
+def free_name(path: Path) -> Path:
+    """``path`` if no such file exists, else the first free ``STEM-2.SUFFIX``, ``STEM-3.SUFFIX``, ..."""
+    candidates = (path.with_name(f"{path.stem}-{n}{path.suffix}") for n in itertools.count(2))
+    return path if not path.exists() else next(c for c in candidates if not c.exists())
+
+
 def make_sinks(record: str | None = None, rerun: str | None = None, config: str | None = None) -> SinkFactory:
-    """A sink factory for ``--record FILE.mcap`` (MCAP recorder) and ``--rerun MODE`` (viewer)."""
+    """A sink factory for ``--record FILE.mcap`` (MCAP recorder) and ``--rerun MODE`` (viewer).
+
+    The recording goes to ``FILE.mcap`` or, where that exists (a managed node configured again
+    after a cleanup), to the first free ``FILE-2.mcap``, ``FILE-3.mcap``, ...: nothing recorded
+    is replaced."""
 
     def build(params: Parameters, resolve: Callable[[str], str]) -> list[RigSink]:
         made: list[RigSink] = []
@@ -173,7 +249,8 @@ def make_sinks(record: str | None = None, rerun: str | None = None, config: str 
             if record:
                 from gear_rig_sim.recording.sink import RecorderSink
 
-                recorder = RecorderSink(record, params, config_path=config, resolve=resolve)
+                path = free_name(Path(record))
+                recorder = RecorderSink(path, params, config_path=config, resolve=resolve)
                 recorder.open()
                 made.append(recorder)
             if rerun:
@@ -192,7 +269,7 @@ def make_sinks(record: str | None = None, rerun: str | None = None, config: str 
 def build_node_parser(prog: str = "gear_rig_node", default_backend: str = "rclpy") -> argparse.ArgumentParser:
     """Options of the node's command line (``gear_rig_node``, ``python -m gear_rig_sim.cli.run``):
     those of ``gear-rig-sim run``, rclpy by default."""
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog=prog,
         description="The real-time gear rig: the Newmark gear model paced to the wall clock, on ROS 2 topics.",
     )
@@ -202,9 +279,13 @@ def build_node_parser(prog: str = "gear_rig_node", default_backend: str = "rclpy
 
 def node_main(argv: Sequence[str] | None = None) -> int:
     """``gear_rig_node``: the rig on rclpy (``--backend dds`` for machines without ROS 2)."""
-    own, ros_args = split_ros_args(sys.argv[1:] if argv is None else argv)
-    args = build_node_parser().parse_args(own)
-    args.ros_args = ros_args
+    try:
+        own, ros_args = split_ros_args(sys.argv[1:] if argv is None else argv)
+        args = build_node_parser().parse_args(own)
+        args.ros_args = ros_args
+    except KeyboardInterrupt:  # before the rig's own handlers: one line, as gear-rig-sim says it
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
     return dispatch(args)
 
 
@@ -215,6 +296,7 @@ __all__ = [
     "add_run_options",
     "build_node_parser",
     "configure_logging",
+    "free_name",
     "make_sinks",
     "node_main",
     "run_command",

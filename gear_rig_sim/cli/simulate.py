@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import time
 from collections.abc import Callable
@@ -12,13 +11,21 @@ from types import SimpleNamespace
 from typing import TYPE_CHECKING
 
 from gear_rig_sim import __version__
-from gear_rig_sim.cli.options import add_config_options, add_rerun_option, check_output, check_rerun, resolve_params
+from gear_rig_sim.cli.options import (
+    add_config_options,
+    add_rerun_option,
+    check_duration,
+    check_output,
+    check_rerun,
+    resolve_params,
+)
 from gear_rig_sim.errors import ConfigError
-from gear_rig_sim.model.channels import samples_in
-from gear_rig_sim.model.params import MODELS
+from gear_rig_sim.model.sections import MODELS
 
 if TYPE_CHECKING:
     from gear_rig_sim.model.channels import SampleBlock
+    from gear_rig_sim.model.params import Parameters
+    from gear_rig_sim.progress import ProgressBar
     from gear_rig_sim.viewer.sink import RerunSink
 
 #: Largest NPZ output, bytes of float64 arrays (the file is assembled in memory).
@@ -26,7 +33,7 @@ NPZ_MAX_BYTES = 4 * 2**30
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    """The ``simulate`` subcommand (DESIGN.md contract)."""
+    """The ``simulate`` subcommand (docs/interfaces.md)."""
     sim = sub.add_parser("simulate", help="batch run as fast as the CPU allows, to CSV, NPZ or MCAP")
     sim.add_argument("--model", choices=MODELS, help="model (default: the config's, 'new')")
     sim.add_argument("--duration", type=float, required=True, help="simulated time, s")
@@ -46,20 +53,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def simulate(args: argparse.Namespace) -> int:
     """Run the model for ``--duration`` s and write ``--out``."""
     params = resolve_params(args)
-    if not (math.isfinite(args.duration) and args.duration > 0):
-        raise ConfigError("--duration", f"must be a positive number of seconds (got {args.duration})")
+    samples = check_duration(args.duration, params)
     out: Path = args.out
     mcap = out.suffix.lower() == ".mcap"
     if mcap and args.overwrite and out.exists():
         raise ConfigError("--out", f"{out} exists: MCAP recordings are never overwritten (choose another name)")
     check_output(out, args.overwrite, overwrite_option=None if mcap else "--overwrite")
     check_rerun(args.rerun)
-    samples = samples_in(args.duration, params.sample_period)
-    if samples == 0:
-        raise ConfigError(
-            "--duration",
-            f"{args.duration:g} s holds no output sample (the sample period is {params.sample_period:g} s)",
-        )
     if not mcap:
         check_tabular_size(out, samples)
 
@@ -90,22 +90,35 @@ def simulate(args: argparse.Namespace) -> int:
                 viewer.close()
         return 130 if result.interrupted else 0
 
+    from gear_rig_sim.interrupts import interrupt, stop_on_signals
+
+    # SIGTERM and SIGHUP end the run as Ctrl-C does: the temporary file is removed, status 130
+    with stop_on_signals(interrupt):
+        _write_tabular(args, params, bar, viewer)
+    return 0
+
+
+def _write_tabular(args: argparse.Namespace, params: Parameters, bar: ProgressBar, viewer: RerunSink | None) -> None:
+    """The run into ``--out`` (.csv streamed, .npz whole; ``output.channels`` only), then a
+    served viewer's wait."""
+    from gear_rig_sim.model.params import signal_rows
     from gear_rig_sim.model.simulator import Simulator
     from gear_rig_sim.recording.export import CsvWriter, write_npz
 
+    out: Path = args.out
     sim = Simulator(params)
+    rows = signal_rows(params)
     try:
         if out.suffix.lower() == ".csv":
-            with CsvWriter(out) as csv:  # streamed: memory stays bounded however long the run
+            with CsvWriter(out, rows) as csv:  # streamed: memory stays bounded however long the run
                 sim.run(args.duration, progress=bar, on_block=lambda b: _both(b, csv.write, viewer), keep=False)
         else:
             block = sim.run(args.duration, progress=bar, on_block=viewer.write if viewer else None)
-            write_npz(out, block, {"parameters": params.to_flat(), "version": __version__})
+            write_npz(out, block, {"parameters": params.to_flat(), "version": __version__}, rows)
         _keep_serving(viewer)
     finally:
         if viewer:
             viewer.close()
-    return 0
 
 
 def _keep_serving(viewer: RerunSink | None) -> None:

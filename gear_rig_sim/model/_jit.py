@@ -45,6 +45,13 @@ def _use_source_keyed_cache() -> None:
 
 _use_source_keyed_cache()
 
+
+def kernels_cached() -> bool:
+    """Whether numba's cache holds compiled kernels for these sources (else the first call
+    compiles them: tens of seconds)."""
+    cache = str(getattr(numba.config, "CACHE_DIR", "") or "")
+    return bool(cache) and any(Path(cache).rglob("dynamics.advance-*.nbi"))
+
 JIT_OPTIONS: dict[str, Any] = {"nopython": True, "nogil": True, "cache": True, "error_model": "numpy"}
 
 

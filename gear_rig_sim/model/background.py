@@ -28,7 +28,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from gear_rig_sim.model.channels import INDEX
-from gear_rig_sim.model.params import Background
+from gear_rig_sim.model.sections import Background
 
 
 class BackgroundSource:

@@ -1,7 +1,8 @@
-"""Output channels: names, units and order of one output sample (the DESIGN.md contract).
+"""Output channels: names, units, meanings and order of one output sample (the contract of
+docs/interfaces.md).
 
 A sample block is an array of shape ``(len(CHANNELS), n_samples)``: one row per channel, in
-this order, SI units and radians (the first 22 are the DESIGN.md contract; later channels are
+this order, SI units and radians (the first 22 are the original contract; later channels are
 appended at the end). The same order is the CSV header, the NPZ keys, the label of
 ``~/signals`` dim[0] and the MCAP dataset columns.
 """
@@ -16,51 +17,46 @@ import numpy as np
 
 from gear_rig_sim.errors import ConfigError
 
+_SENSOR = "the point fixed to the pinion at sensor.radius from its centre, interval-mean acceleration"
+#: (name, unit, meaning) of every channel, in order.
+CHANNEL_TABLE: tuple[tuple[str, str, str], ...] = (
+    ("t", "s", "simulation time of the sample"),
+    ("x1", "m", "pinion centre displacement, x (q1)"),
+    ("y1", "m", "pinion centre displacement, y (q2)"),
+    ("theta1", "rad", "pinion rotation, total (q3)"),
+    ("x2", "m", "gear centre displacement from (d, 0), x (q4)"),
+    ("y2", "m", "gear centre displacement, y (q5)"),
+    ("theta2", "rad", "gear rotation, total (q6)"),
+    ("dx1", "m/s", "velocity of x1"),
+    ("dy1", "m/s", "velocity of y1"),
+    ("dtheta1", "rad/s", "pinion speed"),
+    ("dx2", "m/s", "velocity of x2"),
+    ("dy2", "m/s", "velocity of y2"),
+    ("dtheta2", "rad/s", "gear speed"),
+    ("accel_x", "m/s^2", f"{_SENSOR}, fixed frame x"),
+    ("accel_y", "m/s^2", f"{_SENSOR}, fixed frame y"),
+    ("accel_t", "m/s^2", f"{_SENSOR}, tangential in the pinion's frame (a body-mounted accelerometer)"),
+    ("accel_r", "m/s^2", f"{_SENSOR}, radial in the pinion's frame (centripetal included)"),
+    ("pressure_angle", "rad", "pressure angle α (eq. 3; constant in the previous and torsional models)"),
+    ("contact_ratio", "", "contact ratio m_p (eq. 6)"),
+    ("mesh_deformation", "m", "mesh deformation δ (eq. 5, eq. 30 or eq. 37's R1θ1 + R2θ2)"),
+    ("mesh_stiffness", "N/m", "mesh stiffness k_m of the last (part-)step"),
+    ("mesh_force", "N", "mesh force k_m δ + c_m δ̇ (compressive positive)"),
+    ("contact_state", "", "1 drive flank, 0 separated, -1 back flank (always 1 without backlash)"),
+    ("tachometer", "", "1 in the first sample after the pinion passes θ1 = 2πk, else 0"),
+    ("drive_torque", "N m", "drive torque M on the pinion applied in the last step (speed mode: the controller's)"),
+    ("brake_torque", "N m", "the brake's torque Q2 on the gear, against its rotation"),
+    ("accel_housing_x", "m/s^2", "the housing accelerometer at the pinion bearing (gear_rig_sim.model.housing), x"),
+    ("accel_housing_y", "m/s^2", "the housing accelerometer, y"),
+    ("fault_severity", "", "the fault's severity in force: crack depth or chip fraction, pitting depth in m; 0 "
+     "without a fault"),
+)
 #: Channel names, in order, with their units.
-CHANNEL_UNITS: dict[str, str] = {
-    "t": "s",
-    "x1": "m",
-    "y1": "m",
-    "theta1": "rad",
-    "x2": "m",
-    "y2": "m",
-    "theta2": "rad",
-    "dx1": "m/s",
-    "dy1": "m/s",
-    "dtheta1": "rad/s",
-    "dx2": "m/s",
-    "dy2": "m/s",
-    "dtheta2": "rad/s",
-    "accel_x": "m/s^2",
-    "accel_y": "m/s^2",
-    "accel_t": "m/s^2",
-    "accel_r": "m/s^2",
-    "pressure_angle": "rad",
-    "contact_ratio": "",
-    "mesh_deformation": "m",
-    "mesh_stiffness": "N/m",
-    "mesh_force": "N",
-    # Issue 7 (after the DESIGN.md contract's 22): contact state of the mesh (1 drive flank,
-    # 0 separated, -1 back flank; always 1 without backlash) and the once-per-revolution
-    # tachometer (1 in the first sample after the pinion passes θ1 = 2πk, else 0).
-    "contact_state": "",
-    "tachometer": "",
-    # Issue 15: the drive torque M on the pinion applied in the last step (speed mode: the
-    # controller's), and the brake's torque Q2 on the gear (against its rotation).
-    "drive_torque": "N m",
-    "brake_torque": "N m",
-    # Issue 16: the housing accelerometer (the pinion bearing's force through the housing's
-    # mode, gear_rig_sim.model.housing), fixed frame.
-    "accel_housing_x": "m/s^2",
-    "accel_housing_y": "m/s^2",
-    # Issue 20: the fault's severity in force (gear_rig_sim.model.fault_growth): crack depth or
-    # chipped face-width fraction, pitting depth in m; 0 without a fault.
-    "fault_severity": "",
-}
+CHANNEL_UNITS: dict[str, str] = {name: unit for name, unit, _ in CHANNEL_TABLE}
 
 CHANNELS: tuple[str, ...] = tuple(CHANNEL_UNITS)
 N_CHANNELS = len(CHANNELS)
-#: The DESIGN.md contract's channels: the first 22 (``output.channels: contract``).
+#: The original contract's channels: the first 22 (``output.channels: contract``).
 CONTRACT_CHANNELS = 22
 
 #: Row index of each channel in a sample block.

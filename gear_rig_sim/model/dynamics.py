@@ -50,6 +50,7 @@ Kernels never raise: they return a status (:data:`OK`, :data:`NOT_CONVERGED`,
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 from gear_rig_sim.model._jit import inline_kernel, kernel
 from gear_rig_sim.model.drive import speed_control
@@ -106,6 +107,21 @@ SWITCH_TOLERANCE = 1e-14
 
 OK, NOT_CONVERGED, BAD_GEOMETRY, NOT_FINITE = 0, 1, 2, 3
 
+# --- the constants as the inlined helpers take them (:func:`_mesh_constants`) ------------------
+#: One wheel: m (kg), ε (m), I + m ε² (kg m²), k (N/m), c (N s/m), c_t (N m s), R (m).
+Wheel = namedtuple("Wheel", "mass eccentricity inertia stiffness damping torsional_damping radius")
+#: The mesh: d (m), R1 + R2 (m), cos α0, sin α0, c_m (N s/m), √(A1²-R1²) + √(A2²-R2²) (m), 1/p_b
+#: (1/m), k_l, k_u (N/m), N1/2π (cycles per rad), the sign of δ's translational part.
+MeshConstants = namedtuple(
+    "MeshConstants",
+    "centre_distance base_radii cos_a0 sin_a0 damping path_of_addenda inv_base_pitch k_one k_two cycles_per_rad sign",
+)
+#: The tooth fault and contact loss: on, tooth, teeth, reduction, profile error (m), backlash on,
+#: backlash width (m).
+FaultConstants = namedtuple("FaultConstants", "faulty tooth teeth reduction error backlash backlash_width")
+#: The implicit step's iteration: relative tolerance, iteration limit.
+Solver = namedtuple("Solver", "tolerance max_iterations")
+
 # --- rows of an output sample (must match channels.CHANNELS) ------------------------------
 OUT_T, OUT_Q, OUT_V = 0, 1, 7
 OUT_ACC_X, OUT_ACC_Y, OUT_ACC_T, OUT_ACC_R = 13, 14, 15, 16
@@ -142,13 +158,12 @@ def _solve_block(eccentric, inv_a, inv_s, b, c, r0, r1, r2):  # type: ignore[no-
 @inline_kernel
 def _contact_ratio_at(model, mesh, q, v, a, u0, h):  # type: ignore[no-untyped-def]
     """m_p (eq. 6) of the configuration the predictor (a' = a) reaches after ``h`` s."""
-    d, rb, cos_a0, sin_a0, _cm, path, inv_pb, _kl, _ku, _cycles, sign = mesh
     hh = 0.5 * h * h
     ell = mesh_geometry(
         model, q[0] + h * v[0] + hh * a[0], q[1] + h * v[1] + hh * a[1], q[3] + h * v[3] + hh * a[3],
-        q[4] + h * v[4] + hh * a[4], u0, d, rb, cos_a0, sin_a0, sign,
+        q[4] + h * v[4] + hh * a[4], u0, mesh.centre_distance, mesh.base_radii, mesh.cos_a0, mesh.sin_a0, mesh.sign,
     )[5]
-    return contact_ratio(ell, path, inv_pb)
+    return contact_ratio(ell, mesh.path_of_addenda, mesh.inv_base_pitch)
 
 
 @inline_kernel
@@ -160,7 +175,7 @@ def _switch_point(model, mesh, q, v, a, u0, h, phase0, frac, g0, g1, moving, bou
     ``boundary``, a cycle's end. To SWITCH_TOLERANCE cycles. Solving against m_p frozen at one
     end misplaces the switch by a fraction of a step (the boundary moves at up to a fifth of
     the phase rate after a load change), which cost second order below Δt = 2.5e-7 s."""
-    cycles_per_rad = mesh[9]
+    cycles_per_rad = mesh.cycles_per_rad
     lo, g_lo, hi, g_hi = 0.0, g0, 1.0, g1
     f = frac
     side = 0
@@ -202,15 +217,15 @@ def _choose_part(model, mesh, fault, left, restart, split, q, theta1_lo, u0, v, 
     mid contact ratio, or (a part ending at a crossing) at its start; a faulty tooth changes
     it only at the changes of contact.
 
-    ``mesh`` and ``fault`` are the tuples of :func:`_mesh_constants`; ``m_p`` is the contact
+    ``mesh`` and ``fault`` are the named tuples of :func:`_mesh_constants`; ``m_p`` is the contact
     ratio at the end of the last step, i.e. of the present configuration (0: not known yet).
 
     Returns:
         (status, h, k_m, k_e, restart): the part's length (s), its mesh stiffness (N/m) and
         profile-error force (N, zero without a fault), and whether a re-solve must follow.
     """
-    kl, ku, cycles_per_rad = mesh[7], mesh[8], mesh[9]
-    faulty, f_tooth, f_teeth, f_reduction, f_error, _backlash, _width = fault
+    kl, ku, cycles_per_rad = mesh.k_one, mesh.k_two, mesh.cycles_per_rad
+    faulty = fault.faulty
     cycle0 = 0.0
     if faulty:
         cycle0, phase0 = mesh_cycle(q[2], theta1_lo, cycles_per_rad)
@@ -247,7 +262,9 @@ def _choose_part(model, mesh, fault, left, restart, split, q, theta1_lo, u0, v, 
     km = mesh_stiffness(phase_at(phase0, at), m_at, kl, ku)
     ke = 0.0
     if faulty:
-        km, ke = faulty_mesh_stiffness(phase0 + at, cycle0, m_at, kl, ku, f_tooth, f_teeth, f_reduction, f_error)
+        km, ke = faulty_mesh_stiffness(
+            phase0 + at, cycle0, m_at, kl, ku, fault.tooth, fault.teeth, fault.reduction, fault.error
+        )
     return OK, h, km, ke, restart
 
 
@@ -278,7 +295,8 @@ def _tangent(wheel1, wheel2, theta1, theta2, gdt, bdt2, gx, gy, whole_step, whol
     gradient g = ∂δ/∂q (eq. 23), inverted by Sherman-Morrison.
 
     Returns:
-        (blocks, ecc, z, gz): each wheel's factors (1/a, 1/Schur, b, c) of
+        (blocks, ecc, z, gz): each wheel's factors (1/a, 1/Schur, and the block's b, c: its
+        eccentric couplings b = -m ε sin θ, c = m ε cos θ, here ``b1``, ``bc1``) of
         :func:`_block_inverse`; sin θ, cos θ of the eccentric wheels (0 without eccentricity);
         z = D⁻¹ g and gᵀ z.
     """
@@ -289,17 +307,17 @@ def _tangent(wheel1, wheel2, theta1, theta2, gdt, bdt2, gx, gy, whole_step, whol
         s1, co1 = math.sin(theta1), math.cos(theta1)
     if e2 != 0.0:
         s2, co2 = math.sin(theta2), math.cos(theta2)
-    b1, cc1 = -m1 * e1 * s1, m1 * e1 * co1
-    b2, cc2 = -m2 * e2 * s2, m2 * e2 * co2
+    b1, bc1 = -m1 * e1 * s1, m1 * e1 * co1
+    b2, bc2 = -m2 * e2 * s2, m2 * e2 * co2
     if whole_step:
-        ia1, is1, ia2, is2 = whole_step_factors
+        inv_a1, inv_s1, inv_a2, inv_s2 = whole_step_factors
     else:
-        ia1, is1 = _block_inverse(m1 + gdt * c1 + bdt2 * k1, b1, cc1, j1 + gdt * ct1)
-        ia2, is2 = _block_inverse(m2 + gdt * c2 + bdt2 * k2, b2, cc2, j2 + gdt * ct2)
-    z0, z1, z2 = _solve_block(e1 != 0.0, ia1, is1, b1, cc1, -gx, -gy, r1)
-    z3, z4, z5 = _solve_block(e2 != 0.0, ia2, is2, b2, cc2, gx, gy, r2)
+        inv_a1, inv_s1 = _block_inverse(m1 + gdt * c1 + bdt2 * k1, b1, bc1, j1 + gdt * ct1)
+        inv_a2, inv_s2 = _block_inverse(m2 + gdt * c2 + bdt2 * k2, b2, bc2, j2 + gdt * ct2)
+    z0, z1, z2 = _solve_block(e1 != 0.0, inv_a1, inv_s1, b1, bc1, -gx, -gy, r1)
+    z3, z4, z5 = _solve_block(e2 != 0.0, inv_a2, inv_s2, b2, bc2, gx, gy, r2)
     gz = -gx * z0 - gy * z1 + r1 * z2 + gx * z3 + gy * z4 + r2 * z5
-    return (ia1, is1, b1, cc1, ia2, is2, b2, cc2), (s1, co1, s2, co2), (z0, z1, z2, z3, z4, z5), gz
+    return (inv_a1, inv_s1, b1, bc1, inv_a2, inv_s2, b2, bc2), (s1, co1, s2, co2), (z0, z1, z2, z3, z4, z5), gz
 
 
 @inline_kernel
@@ -319,18 +337,19 @@ def _newton(  # type: ignore[no-untyped-def]
     """
     m1, e1, j1, k1, c1, ct1, r1 = wheel1
     m2, e2, j2, k2, c2, ct2, r2 = wheel2
-    d, rb, cos_a0, sin_a0, cm, _path, _inv_pb, _kl, _ku, _cycles, sign = mesh
-    faulty, _tooth, _teeth, _reduction, _error, backlash, bl = fault
-    tol, max_it = solver
+    d, rb, cos_a0, sin_a0, sign = mesh.centre_distance, mesh.base_radii, mesh.cos_a0, mesh.sin_a0, mesh.sign
+    c_m = mesh.damping
+    faulty, backlash, bl = fault.faulty, fault.backlash, fault.backlash_width
+    tol, max_it = solver.tolerance, solver.max_iterations
     blocks, ecc, z, gz = tangent
-    ia1, is1, b1, cc1, ia2, is2, b2, cc2 = blocks
+    inv_a1, inv_s1, b1, bc1, inv_a2, inv_s2, b2, bc2 = blocks
     s1, co1, s2, co2 = ecc
     z0, z1, z2, z3, z4, z5 = z
     delta, gx, gy, ell = geometry
     a0, a1, a2, a3, a4, a5 = a
-    mesh_s = gdt * cm + bdt2 * km  # s of the rank-one term
+    mesh_s = gdt * c_m + bdt2 * km  # s of the rank-one term
     touching = True  # the tangent's contact: with the mesh term or (separated) without
-    if backlash and contact_force(delta, 0.0, km, ke, cm, bl)[1] == SEPARATED:
+    if backlash and contact_force(delta, 0.0, km, ke, c_m, bl)[1] == SEPARATED:
         touching = False
         mesh_s = 0.0
     mesh_gain = mesh_s / (1.0 + mesh_s * gz)  # Sherman-Morrison: J⁻¹ = D⁻¹ - D⁻¹g gᵀD⁻¹ s/(1+s gᵀz)
@@ -351,15 +370,15 @@ def _newton(  # type: ignore[no-untyped-def]
         vx1, vy1, vt1, vx2, vy2, vt2 = _newmark_velocities(vel, (a0, a1, a2, a3, a4, a5), gdt)
         ddelta = gx * (vx2 - vx1) + gy * (vy2 - vy1) + r1 * vt1 + r2 * vt2
         if backlash:
-            force, state = contact_force(delta, ddelta, km, ke, cm, bl)
+            force, state = contact_force(delta, ddelta, km, ke, c_m, bl)
             if (state != SEPARATED) != touching:  # the contact changed: so does the tangent
                 touching = not touching
-                mesh_s = gdt * cm + bdt2 * km if touching else 0.0
+                mesh_s = gdt * c_m + bdt2 * km if touching else 0.0
                 mesh_gain = mesh_s / (1.0 + mesh_s * gz)
         elif faulty:
-            force = km * delta - ke + cm * ddelta  # Σ k_i (δ - e_i) + c_m δ̇, N
+            force = km * delta - ke + c_m * ddelta  # Σ k_i (δ - e_i) + c_m δ̇, N
         else:
-            force = km * delta + cm * ddelta  # mesh force k_m δ + c_m δ̇, N
+            force = km * delta + c_m * ddelta  # mesh force k_m δ + c_m δ̇, N
         # Residuals of eqs. 13-18; δ,x1 = -gx, δ,y1 = -gy.
         # (A wheel without eccentricity, ε = 0, skips the products with zero: same result.)
         if e1 != 0.0:
@@ -381,16 +400,16 @@ def _newton(  # type: ignore[no-untyped-def]
         if brake != 0.0:  # Q2 = T_b tanh(-θ̇2/BRAKE_SPEED): the brake's generalized force on θ2 (eq. 11)
             res5 -= brake * math.tanh(-vt2 / BRAKE_SPEED)
         # Newton correction Δa = -J⁻¹ res = D⁻¹g (mesh_gain gᵀ D⁻¹res) - D⁻¹res.
-        y0, y1, y2 = _solve_block(e1 != 0.0, ia1, is1, b1, cc1, res0, res1, res2)
-        y3, y4, y5 = _solve_block(e2 != 0.0, ia2, is2, b2, cc2, res3, res4, res5)
+        y0, y1, y2 = _solve_block(e1 != 0.0, inv_a1, inv_s1, b1, bc1, res0, res1, res2)
+        y3, y4, y5 = _solve_block(e2 != 0.0, inv_a2, inv_s2, b2, bc2, res3, res4, res5)
         along_g = mesh_gain * (-gx * y0 - gy * y1 + r1 * y2 + gx * y3 + gy * y4 + r2 * y5)
-        d0, d1, d2 = along_g * z0 - y0, along_g * z1 - y1, along_g * z2 - y2
-        d3, d4, d5 = along_g * z3 - y3, along_g * z4 - y4, along_g * z5 - y5
-        a0, a1, a2, a3, a4, a5 = a0 + d0, a1 + d1, a2 + d2, a3 + d3, a4 + d4, a5 + d5
+        da0, da1, da2 = along_g * z0 - y0, along_g * z1 - y1, along_g * z2 - y2
+        da3, da4, da5 = along_g * z3 - y3, along_g * z4 - y4, along_g * z5 - y5
+        a0, a1, a2, a3, a4, a5 = a0 + da0, a1 + da1, a2 + da2, a3 + da3, a4 + da4, a5 + da5
         # Size of the correction relative to the accelerations, translations and rotations
         # apart (floor 1 m/s² or 1 rad/s²).
-        err_t = max(abs(d0), abs(d1), abs(d3), abs(d4))
-        err_r = max(abs(d2), abs(d5))
+        err_t = max(abs(da0), abs(da1), abs(da3), abs(da4))
+        err_r = max(abs(da2), abs(da5))
         ref_t = max(abs(a0), abs(a1), abs(a3), abs(a4)) + 1.0
         ref_r = max(abs(a2), abs(a5)) + 1.0
         if not (math.isfinite(err_t) and math.isfinite(err_r)):
@@ -427,21 +446,18 @@ def _kahan_add(hi, lo, increment):  # type: ignore[no-untyped-def]
 
 @inline_kernel
 def _mesh_constants(c):  # type: ignore[no-untyped-def]
-    """The constants vector as tuples the inlined helpers take (arrays passed to them would be
-    reference-counted on every call): each wheel (m, ε, I + m ε², k, c, ct, R), the mesh
-    (d, R1+R2, cos α0, sin α0, c_m, √(A1²-R1²)+√(A2²-R2²), 1/p_b, k_l, k_u, N1/2π, sign of δ's
-    translational part), the fault
-    (on, tooth, teeth, reduction, error, backlash on, backlash width) and the solver (tolerance,
-    iteration limit)."""
+    """The constants vector as the named tuples the inlined helpers take (:class:`Wheel` twice,
+    :class:`MeshConstants`, :class:`FaultConstants`, :class:`Solver`; arrays passed to them
+    would be reference-counted on every call)."""
     m1, e1, m2, e2 = c[C_M1], c[C_E1], c[C_M2], c[C_E2]
     return (
-        (m1, e1, c[C_I1] + m1 * e1 * e1, c[C_K1], c[C_C1], c[C_CT1], c[C_R1]),
-        (m2, e2, c[C_I2] + m2 * e2 * e2, c[C_K2], c[C_C2], c[C_CT2], c[C_R2]),
-        (c[C_D], c[C_RB], c[C_COSA0], c[C_SINA0], c[C_CM], c[C_PATH], c[C_INV_PB], c[C_KL], c[C_KU], c[C_PHASE],
-         c[C_SIGN]),
-        (c[C_FAULT] != 0.0, c[C_F_TOOTH], c[C_F_TEETH], c[C_F_REDUCTION], c[C_F_ERROR],
-         c[C_BACKLASH] != 0.0, c[C_BL_WIDTH]),
-        (c[C_TOL], int(c[C_MAXIT])),
+        Wheel(m1, e1, c[C_I1] + m1 * e1 * e1, c[C_K1], c[C_C1], c[C_CT1], c[C_R1]),
+        Wheel(m2, e2, c[C_I2] + m2 * e2 * e2, c[C_K2], c[C_C2], c[C_CT2], c[C_R2]),
+        MeshConstants(c[C_D], c[C_RB], c[C_COSA0], c[C_SINA0], c[C_CM], c[C_PATH], c[C_INV_PB], c[C_KL], c[C_KU],
+                      c[C_PHASE], c[C_SIGN]),
+        FaultConstants(c[C_FAULT] != 0.0, c[C_F_TOOTH], c[C_F_TEETH], c[C_F_REDUCTION], c[C_F_ERROR],
+                       c[C_BACKLASH] != 0.0, c[C_BL_WIDTH]),
+        Solver(c[C_TOL], int(c[C_MAXIT])),
     )
 
 
@@ -462,16 +478,18 @@ def newmark_steps(st, c, model, torque, dt, n_steps, scale):  # type: ignore[no-
     """
     beta, gamma = c[C_BETA], c[C_GAMMA]
     wheel1, wheel2, mesh, fault, solver = _mesh_constants(c)
-    r1, r2 = wheel1[6], wheel2[6]
-    d, rb, cos_a0, sin_a0, _cm, path, inv_pb, kl, ku, _cycles, sign = mesh
-    split = kl != ku or fault[0]
-    # Tangent factors of a whole step without eccentricity (the usual case), computed once.
-    no_ecc = wheel1[1] == 0.0 and wheel2[1] == 0.0
+    r1, r2 = wheel1.radius, wheel2.radius
+    d, rb, cos_a0, sin_a0, sign = mesh.centre_distance, mesh.base_radii, mesh.cos_a0, mesh.sin_a0, mesh.sign
+    path, inv_pb = mesh.path_of_addenda, mesh.inv_base_pitch
+    split = mesh.k_one != mesh.k_two or fault.faulty
+    # Tangent factors of a whole step without eccentricity (the usual case), computed once:
+    # per wheel a = m + γΔt c + βΔt² k, e = I + γΔt c_t (eqs. 27-28's blocks).
+    no_ecc = wheel1.eccentricity == 0.0 and wheel2.eccentricity == 0.0
     whole = (
-        _block_inverse(wheel1[0] + gamma * dt * wheel1[4] + beta * dt * dt * wheel1[3], 0.0, 0.0,
-                       wheel1[2] + gamma * dt * wheel1[5])
-        + _block_inverse(wheel2[0] + gamma * dt * wheel2[4] + beta * dt * dt * wheel2[3], 0.0, 0.0,
-                         wheel2[2] + gamma * dt * wheel2[5])
+        _block_inverse(wheel1.mass + gamma * dt * wheel1.damping + beta * dt * dt * wheel1.stiffness, 0.0, 0.0,
+                       wheel1.inertia + gamma * dt * wheel1.torsional_damping)
+        + _block_inverse(wheel2.mass + gamma * dt * wheel2.damping + beta * dt * dt * wheel2.stiffness, 0.0, 0.0,
+                         wheel2.inertia + gamma * dt * wheel2.torsional_damping)
     )
     brake = c[C_BRAKE]
     speed_mode = c[C_SPEED_MODE] != 0.0
@@ -524,7 +542,8 @@ def newmark_steps(st, c, model, torque, dt, n_steps, scale):  # type: ignore[no-
                 slope = math.tanh((vel[5] + gdt * a[5]) / BRAKE_SPEED)
                 c_brake = brake / BRAKE_SPEED * (1.0 - slope * slope)
                 if c_brake > 0.0:
-                    wheel2_t = (wheel2[0], wheel2[1], wheel2[2], wheel2[3], wheel2[4], wheel2[5] + c_brake, wheel2[6])
+                    wheel2_t = Wheel(wheel2.mass, wheel2.eccentricity, wheel2.inertia, wheel2.stiffness, wheel2.damping,
+                                     wheel2.torsional_damping + c_brake, wheel2.radius)
                     whole_step = False
             tangent = _tangent(wheel1, wheel2_t, q[2] + dth1, q[5] + dth2, gdt, bdt2, gx, gy, whole_step, whole)
             verify = int(st[S_STEPS]) % RATE_CHECK_INTERVAL == 0  # measure the contraction rate again

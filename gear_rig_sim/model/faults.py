@@ -38,7 +38,8 @@ import numpy as np
 
 from gear_rig_sim.model._jit import inline_kernel
 from gear_rig_sim.model.geometry import MODEL_CODES, SIGNS, mesh_geometry
-from gear_rig_sim.model.params import Parameters, nominal_contact_ratio
+from gear_rig_sim.model.params import Parameters
+from gear_rig_sim.model.physics_checks import nominal_contact_ratio
 
 #: Contact states of the ``contact_state`` channel.
 DRIVE_FLANK, SEPARATED, BACK_FLANK = 1.0, 0.0, -1.0

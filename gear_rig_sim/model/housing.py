@@ -24,7 +24,7 @@ import math
 import numpy as np
 
 from gear_rig_sim.model._jit import kernel
-from gear_rig_sim.model.params import Housing
+from gear_rig_sim.model.sections import Housing
 
 
 def _expm(a: np.ndarray) -> np.ndarray:

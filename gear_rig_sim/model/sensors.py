@@ -30,7 +30,7 @@ import numpy as np
 from gear_rig_sim.model.background import BackgroundSource
 from gear_rig_sim.model.channels import INDEX
 from gear_rig_sim.model.housing import HousingSensor
-from gear_rig_sim.model.params import Sensor
+from gear_rig_sim.model.sections import Sensor
 
 ACCEL_ROWS: tuple[int, ...] = tuple(INDEX[name] for name in ("accel_x", "accel_y", "accel_t", "accel_r"))
 HOUSING_ROWS: tuple[int, ...] = (INDEX["accel_housing_x"], INDEX["accel_housing_y"])

@@ -25,7 +25,8 @@ from gear_rig_sim.model.events import Event, value_text
 from gear_rig_sim.model.fault_growth import FaultConstant, SeverityProfile, base_severity
 from gear_rig_sim.model.geometry import MODEL_CODES, TORSIONAL
 from gear_rig_sim.model.housing import HousingSensor
-from gear_rig_sim.model.params import BRAKE_LIMIT, MODELS, SPEED_LIMIT, STRUCTURE_PARAMETERS, Parameters
+from gear_rig_sim.model.params import STRUCTURE_PARAMETERS, Parameters
+from gear_rig_sim.model.sections import BRAKE_LIMIT, MODELS, SPEED_LIMIT
 from gear_rig_sim.model.sensors import ACCELEROMETER_ROWS, SensorChain
 from gear_rig_sim.model.speed_fluctuation import SpeedFluctuation
 from gear_rig_sim.model.steady_state import steady_state
@@ -51,7 +52,8 @@ class Simulator:
     """One gear rig model, advanced in output samples.
 
     Args:
-        params: a validated parameter set (:func:`gear_rig_sim.model.params.load_params`).
+        params: a validated parameter set (:func:`gear_rig_sim.model.params.from_flat`; from a file:
+            :func:`gear_rig_sim.ros.params_file.load_params`).
         model: ``new``, ``previous`` or ``torsional``; defaults to ``params.model``.
     """
 
@@ -302,7 +304,9 @@ class Simulator:
         """Put the rig in configuration ``q`` (m, rad) with velocities ``v`` (m/s, rad/s).
 
         The rotational part of δ, R1 θ1 + R2 θ2, is formed exactly from the given floats, so a
-        state far from zero rotation keeps its mesh deformation to full precision.
+        state far from zero rotation keeps its mesh deformation to full precision. The drive keeps
+        its state (the speed controller's torque and integral), so a state set in speed mode
+        does not also drop the motor's torque.
         """
         q_arr = np.asarray(q, dtype=float)
         v_arr = np.zeros(6) if v is None else np.asarray(v, dtype=float)
@@ -314,7 +318,9 @@ class Simulator:
             q_arr[[0, 1, 3, 4]] = 0.0
             v_arr[[0, 1, 3, 4]] = 0.0
         st = self._state
+        drive = st[dyn.S_TORQUE], st[dyn.S_INTEGRAL]
         st[:] = 0.0
+        st[dyn.S_TORQUE], st[dyn.S_INTEGRAL] = drive
         st[dyn.S_Q : dyn.S_Q + 6] = q_arr
         st[dyn.S_V : dyn.S_V + 6] = v_arr
         r1, r2 = self.params.pinion.base_radius, self.params.gear.base_radius

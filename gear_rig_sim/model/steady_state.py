@@ -21,18 +21,20 @@ def steady_speed(params: Parameters, torque: float) -> float:
 
     At steady state the mean mesh force F satisfies ct2 θ̇2 + R2 F = Q2 (eq. 18, the brake's
     Q2 = T_b against the gear's rotation) and ct1 θ̇1 + R1 F = M (eq. 15) with θ̇2 = -(R1/R2) θ̇1,
-    so θ̇1 = (M - (R1/R2) T_b) / (ct1 + ct2 (R1/R2)²); a brake that outweighs the torque holds
-    the rig at rest.
+    so θ̇1 = (M - (R1/R2) T_b) / (ct1 + ct2 (R1/R2)²); a brake that outweighs the torque, or no
+    torque, holds the rig at rest (with or without torsional damping).
     """
     ratio = params.pinion.base_radius / params.gear.base_radius
     damping = drive_train(params)[1]
+    net = abs(torque) - ratio * params.load.brake_torque
+    if net <= 0.0:
+        return 0.0  # nothing drives the pair (or the brake holds it): at rest
     if damping <= 0.0:
         raise ConfigError(
             "initial.state",
             "a steady state needs torsional damping (with ct1 = ct2 = 0 the speed grows without bound)",
         )
-    net = abs(torque) - ratio * params.load.brake_torque
-    return math.copysign(max(net, 0.0), torque) / damping
+    return math.copysign(net, torque) / damping
 
 
 def steady_state(params: Parameters, constants: np.ndarray, code: int, torque: float) -> np.ndarray:

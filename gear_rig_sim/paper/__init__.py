@@ -1,2 +1,3 @@
-"""The paper itself: its figures and numbers regenerated (``reproduce``) and the slow NumPy
-implementation of the same step (``reference``) that checks the kernels."""
+"""The paper itself: its section 4 regenerated: the cases (``cases``), what the figures measure
+(``measures``), Figs. 5-15 (``figures``), the verdicts on its conclusions (``conclusions``) and
+the whole reproduction (``reproduce``)."""

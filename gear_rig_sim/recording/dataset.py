@@ -35,12 +35,12 @@ from typing import Any
 import numpy as np
 
 from gear_rig_sim.errors import DatasetError
+from gear_rig_sim.messages.interface import TOPICS, TYPESTORE, events_of, signals_block
 from gear_rig_sim.model.events import Event
 from gear_rig_sim.model.params import Parameters, from_flat
 from gear_rig_sim.recording.mcapfile import MAGIC
 from gear_rig_sim.recording.mcapread import Lost, McapFileReader, exc_line, reading
 from gear_rig_sim.recording.rosbag2 import METADATA_NAME, parse_run_metadata
-from gear_rig_sim.ros.messages import TOPICS, TYPESTORE, events_of, signals_block
 
 SIGNALS_TYPE = TOPICS["signals"].msgtype
 #: The rig's ``~/signals`` topic: any namespace, this last name.
@@ -224,8 +224,8 @@ def _check_file(path: Path, allow_truncated: bool) -> bool:
 def _join(path: Path, blocks: list[_Block], complete: bool) -> dict[str, np.ndarray]:
     """All the ~/signals blocks as one array per channel."""
     if not blocks:
-        where = "the file" if complete else "the complete chunks of the truncated file"
-        raise DatasetError(f"{path}: {where} hold no ~/signals samples")
+        where = "the file holds" if complete else "the complete chunks of the truncated file hold"
+        raise DatasetError(f"{path}: {where} no ~/signals samples")
     names: tuple[str, ...] | None = None
     for block_names, _ in blocks:
         names = _same_names(path, names, block_names)

@@ -1,4 +1,4 @@
-"""Tabular sinks: a run's samples as CSV or NPZ (the DESIGN.md column contract).
+"""Tabular sinks: a run's samples as CSV or NPZ (the column contract of docs/interfaces.md).
 
 Files are written under a temporary name and renamed when complete, so an interrupted or
 failed run never leaves a half-written file under the final name; the final file gets the
@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from types import TracebackType
@@ -53,25 +53,27 @@ def atomic_path(path: Path) -> Iterator[Path]:
 
 
 class CsvWriter:
-    """A CSV file written block by block: one row per sample, the header of :data:`CHANNELS`,
+    """A CSV file written block by block: one row per sample, the header of :data:`CHANNELS`
+    (those of ``rows``, the ``output.channels`` selection: :func:`~gear_rig_sim.model.params.signal_rows`),
     full double precision; the file appears under its name when closed without error."""
 
-    def __init__(self, path: Path) -> None:
+    def __init__(self, path: Path, rows: Sequence[int] | None = None) -> None:
         self.path = path
+        self._rows = list(rows) if rows is not None else list(range(len(CHANNELS)))
         self._atomic = atomic_path(path)
         self._handle: IO[str] | None = None
 
     def __enter__(self) -> CsvWriter:
         tmp = self._atomic.__enter__()
         self._handle = open(tmp, "w", encoding="ascii")
-        self._handle.write(",".join(CHANNELS) + "\n")
+        self._handle.write(",".join(CHANNELS[r] for r in self._rows) + "\n")
         return self
 
     def write(self, block: SampleBlock) -> None:
         """Append the samples of ``block``."""
         assert self._handle is not None, "use CsvWriter in a with statement"
         try:
-            np.savetxt(self._handle, block.data.T, delimiter=",", fmt="%.17g")
+            np.savetxt(self._handle, block.data[self._rows].T, delimiter=",", fmt="%.17g")
         except OSError as exc:
             raise GearRigError(f"{self.path}: writing failed ({exc.strerror or exc}); nothing was left under "
                                "that name") from None
@@ -88,14 +90,16 @@ class CsvWriter:
         self._atomic.__exit__(exc_type, exc, tb)
 
 
-def write_csv(path: Path, block: SampleBlock) -> None:
+def write_csv(path: Path, block: SampleBlock, rows: Sequence[int] | None = None) -> None:
     """The samples of ``block`` as a CSV file (see :class:`CsvWriter`)."""
-    with CsvWriter(path) as csv:
+    with CsvWriter(path, rows) as csv:
         csv.write(block)
 
 
-def write_npz(path: Path, block: SampleBlock, metadata: dict[str, Any]) -> None:
-    """One array per channel (keys = :data:`CHANNELS`) plus ``metadata`` as a JSON string."""
-    arrays = {name: block.data[i] for i, name in enumerate(CHANNELS)}
+def write_npz(path: Path, block: SampleBlock, metadata: dict[str, Any], rows: Sequence[int] | None = None) -> None:
+    """One array per channel (keys = :data:`CHANNELS`; those of ``rows`` only, as
+    :class:`CsvWriter`) plus ``metadata`` as a JSON string."""
+    kept = rows if rows is not None else range(len(CHANNELS))
+    arrays = {CHANNELS[i]: block.data[i] for i in kept}
     with atomic_path(path) as tmp, open(tmp, "wb") as fh:
         np.savez_compressed(fh, **arrays, metadata=np.array(json.dumps(metadata)))

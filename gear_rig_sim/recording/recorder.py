@@ -51,10 +51,10 @@ from typing import IO, Any, TypeVar
 
 from gear_rig_sim import __version__
 from gear_rig_sim.errors import RecorderError
+from gear_rig_sim.messages.cdr import serialize
+from gear_rig_sim.messages.interface import TYPESTORE
 from gear_rig_sim.recording.mcapfile import ZSTD_LEVEL, McapFileWriter
 from gear_rig_sim.recording.rosbag2 import channel_metadata, offered_qos, serialized_metadata
-from gear_rig_sim.ros.cdr import serialize
-from gear_rig_sim.ros.messages import TYPESTORE
 from gear_rig_sim.worker import Worker, WorkerError
 
 T = TypeVar("T")
@@ -245,7 +245,13 @@ class Recorder:
         exc: BaseException | None,
         tb: TracebackType | None,
     ) -> None:
-        self.close()
+        """Finish the file; after an exception an ``atomic`` recording is aborted instead (its
+        final name only ever holds a complete run), a plain one still finished (what was
+        recorded stays readable)."""
+        if exc is not None and self.atomic:
+            self.abort()
+        else:
+            self.close()
 
     # -- content ---------------------------------------------------------------------------
 

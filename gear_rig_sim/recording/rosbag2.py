@@ -22,8 +22,8 @@ from typing import Any, Protocol
 import yaml
 
 from gear_rig_sim import __version__
+from gear_rig_sim.messages.interface import TYPESTORE
 from gear_rig_sim.model.params import SCHEMA
-from gear_rig_sim.ros.messages import TYPESTORE
 
 #: The ROS distribution the files claim (the type store's).
 ROS_DISTRO = "jazzy"
@@ -190,7 +190,7 @@ def parse_run_metadata(record: Mapping[str, str]) -> tuple[dict[str, Any], dict[
 
 
 def unflatten(flat: Mapping[str, Any]) -> dict[str, Any]:
-    """Dotted names to nested mappings (the inverse of :func:`gear_rig_sim.model.params.flatten`)."""
+    """Dotted names to nested mappings (the inverse of :func:`gear_rig_sim.yaml12.flatten`)."""
     tree: dict[str, Any] = {}
     for key, value in flat.items():
         node = tree

@@ -17,6 +17,8 @@ import numpy as np
 
 from gear_rig_sim import __version__
 from gear_rig_sim.errors import RecorderError
+from gear_rig_sim.messages.interface import NODE_NAME, OK, TOPICS, QosProfile, diagnostics_msg, resolve_topic
+from gear_rig_sim.messages.schedule import MessageSchedule, Outgoing, stamp_ns
 from gear_rig_sim.model.channels import CHANNELS, INDEX
 from gear_rig_sim.model.events import Event
 from gear_rig_sim.model.params import Parameters
@@ -31,15 +33,6 @@ from gear_rig_sim.recording.rosbag2 import (
     run_metadata,
     unflatten,
 )
-from gear_rig_sim.ros.messages import (
-    NODE_NAME,
-    OK,
-    TOPICS,
-    QosProfile,
-    diagnostics_msg,
-    resolve_topic,
-)
-from gear_rig_sim.ros.schedule import MessageSchedule, Outgoing, stamp_ns
 
 
 def _spec_qos(qos: QosProfile) -> list[dict[str, Any]]:
@@ -60,10 +53,10 @@ class _Block(Protocol):
 
 
 class RecorderSink:
-    """The recorder sink: the live node's topics (DESIGN.md) into an MCAP file.
+    """The recorder sink: the live node's topics (docs/interfaces.md) into an MCAP file.
 
     - Live (:meth:`write_messages`): the messages the rig published, as it published them
-      (its :class:`~gear_rig_sim.ros.schedule.MessageSchedule`, its ``/diagnostics``).
+      (its :class:`~gear_rig_sim.messages.schedule.MessageSchedule`, its ``/diagnostics``).
     - Batch (:meth:`write`): sample blocks cut at the live rig's ticks (``output.sample_rate /
       rig.tick_rate`` samples, on the global sample index, so the layout does not depend on how
       the caller cuts its blocks), each through the same schedule; ``/diagnostics`` once per

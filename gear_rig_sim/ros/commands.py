@@ -21,27 +21,18 @@ from __future__ import annotations
 
 import math
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 from gear_rig_sim.errors import ConfigError
-from gear_rig_sim.model.params import BRAKE_LIMIT, SPEED_LIMIT, STRUCTURE_PARAMETERS, Parameters, TorqueProfileSettings
+from gear_rig_sim.model.params import LIVE_PARAMETERS, PROFILE_PARAMETERS, STRUCTURE_PARAMETERS, Parameters
+from gear_rig_sim.model.sections import BRAKE_LIMIT, SPEED_LIMIT, TorqueProfileSettings
 
-#: Shortest wall-clock interval between two warnings about refused commands, s.
+#: Shortest wall-clock interval between two warnings about refused commands (and between two
+#: lines about the drive's mode switches), s.
 REFUSAL_LOG_PERIOD = 1.0
 
-#: Parameters that may change while the rig runs (through ROS parameters). Setting any
-#: ``profile.*`` starts that profile (gear_rig_sim.model.torque_profile) of the torque, or in
-#: speed mode of the set-point, ``profile.start`` seconds of simulated time after the change.
-#: ``drive.mode`` switches the drive (to ``load.drive_torque`` or to ``drive.speed``). The
-#: structure (faults, backlash, eccentricities, bearing stiffnesses: STRUCTURE_PARAMETERS) changes
-#: at the next tick, each change an event on ``~/events``; a ``fault.growth`` begins
-#: ``fault.onset`` s of simulated time after it.
-PROFILE_PARAMETERS = ("profile.type", "profile.start", "profile.duration", "profile.torque", "profile.speed")
-LIVE_PARAMETERS = (
-    "load.drive_torque", "load.brake_torque", "drive.mode", "drive.speed", "rig.real_time_factor",
-    *PROFILE_PARAMETERS, *STRUCTURE_PARAMETERS,
-)
 
 
 @dataclass(frozen=True)
@@ -54,33 +45,46 @@ class Command:
     command: bool  #: from a command topic (counted), not a parameter change
 
 
-class RefusalLog:
-    """Warnings about refused commands, at most one per ``period`` s, each with its count."""
+class HeldBackLog:
+    """Log lines of one kind at most once per ``period`` s: a line due while another was said
+    less than ``period`` ago is held back and counted, and the next line says how many.
 
-    def __init__(self, log: Any, period: float) -> None:
-        self._log = log
+    Args:
+        emit: calls the logger's method (``log.warning``, ``log.info``), each from a line of
+            its own (rclpy's logger refuses one call site with two severities).
+        period: the shortest interval between two lines, s (the transport's clock).
+        say: ``say(count, last)`` the line for ``count`` occurrences, the newest ``last``.
+    """
+
+    def __init__(self, emit: Callable[[str], Any], period: float, say: Callable[[int, str], str]) -> None:
+        self._emit = emit
         self._period = period
+        self._say = say
         self._lock = threading.Lock()
         self._last = -math.inf
         self._pending = 0
-        self._reason = ""
+        self._text = ""
 
-    def refused(self, now: float, reason: str) -> None:
-        """One refused command, ``reason`` naming it; logged now or folded into the next line."""
+    def note(self, now: float, text: str) -> None:
+        """One occurrence, ``text`` describing it; logged now or folded into the next line."""
         with self._lock:
             self._pending += 1
-            self._reason = reason
+            self._text = text
         self.flush(now)
 
     def flush(self, now: float) -> None:
-        """Log the refusals held back, if a period has passed since the last line."""
+        """Log what was held back, if a period has passed since the last line."""
         with self._lock:
             if not self._pending or now - self._last < self._period:
                 return
-            count, reason = self._pending, self._reason
+            count, text = self._pending, self._text
             self._pending, self._last = 0, now
-        what = "command refused" if count == 1 else f"{count} commands refused (the last shown)"
-        self._log.warning(f"{what}: {reason}; the rig runs on")
+        self._emit(self._say(count, text))
+
+
+def _refusals(count: int, reason: str) -> str:
+    what = "command refused" if count == 1 else f"{count} commands refused (the last shown)"
+    return f"{what}: {reason}; the rig runs on"
 
 
 @dataclass(frozen=True)
@@ -108,7 +112,8 @@ class CommandInbox:
         self.accepted = 0  #: commands accepted (applied, or waiting for a tick)
         self.dropped = 0  #: commands refused
         self.superseded = 0  #: commands replaced by a newer one of their slot before a tick applied them
-        self.refusals = RefusalLog(log, REFUSAL_LOG_PERIOD)
+        # a call site of its own: rclpy's logger refuses one site with two severities
+        self.refusals = HeldBackLog(lambda line: log.warning(line), REFUSAL_LOG_PERIOD, _refusals)
         self._log = log
         self._lock = threading.Lock()
         self._slots: dict[str, Command | None] = {"drive": None, "load": None}
@@ -168,7 +173,7 @@ class CommandInbox:
             self.dropped += 1
             if accepted:
                 self.accepted -= 1
-        self.refusals.refused(now, reason)
+        self.refusals.note(now, reason)
 
     def parameter_change(self, changes: dict[str, Any], now: float) -> str | None:
         """Apply a ``set_parameters`` request; the reason it is refused, or ``None``."""

@@ -17,8 +17,8 @@ from typing import Any
 
 import numpy as np
 
+from gear_rig_sim.messages import interface as msgs
 from gear_rig_sim.model.channels import INDEX
-from gear_rig_sim.ros import messages as msgs
 
 #: Wall-clock period of ``/diagnostics``, s.
 DIAGNOSTICS_PERIOD = 1.0

@@ -8,7 +8,7 @@ Every tick (``rig.tick_rate``, steady clock) the rig works out how many output s
 wall clock has made due (elapsed wall time x ``rig.real_time_factor`` / sample period, counted
 in whole samples, so the remainder carries over), advances the model by exactly that many in
 one :meth:`Simulator.advance` call, and publishes the block's messages
-(:class:`~gear_rig_sim.ros.schedule.MessageSchedule`: the per-quantity topics on the
+(:class:`~gear_rig_sim.messages.schedule.MessageSchedule`: the per-quantity topics on the
 ``rig.publish_rate`` grid of simulated time, ``~/signals`` with every sample once, ``/clock``).
 The same messages go to the recorder (a :class:`MessageSink`), so a live recording holds
 exactly what subscribers were sent; the block goes to the other sinks (the viewer).
@@ -28,7 +28,8 @@ dropped. Every command received is counted as accepted, refused or superseded
 history, so none is lost in the middleware under a flood. The
 kernel releases the GIL; on the ``rclpy`` side commands and parameter services are served by
 the executor's thread while the timers run on the main thread, on the ``dds`` side both run on
-the main thread. Refused commands are logged at most once a second, with their count.
+the main thread. Refused commands, and switches of the drive's mode, are logged at most once a
+second, with their count.
 
 If the model fails in a tick (:class:`~gear_rig_sim.errors.SimulationError`: the integration
 diverged, e.g. a torque too large for the bearings), the rig publishes an ERROR ``/diagnostics``
@@ -64,12 +65,15 @@ from typing import Any, Protocol, cast, runtime_checkable
 import numpy as np
 
 from gear_rig_sim.errors import ConfigError, GearRigError, SimulationError
+from gear_rig_sim.messages import interface as msgs
+from gear_rig_sim.messages.interface import TOPICS
+from gear_rig_sim.messages.schedule import MessageSchedule, Outgoing, stamp_ns
+from gear_rig_sim.model._jit import kernels_cached
 from gear_rig_sim.model.channels import SampleBlock, samples_in
 from gear_rig_sim.model.events import Event
-from gear_rig_sim.model.params import Parameters
+from gear_rig_sim.model.params import LIVE_PARAMETERS, Parameters
 from gear_rig_sim.model.simulator import Simulator
-from gear_rig_sim.ros import messages as msgs
-from gear_rig_sim.ros.commands import LIVE_PARAMETERS, Command, CommandInbox
+from gear_rig_sim.ros.commands import REFUSAL_LOG_PERIOD, Command, CommandInbox, HeldBackLog
 from gear_rig_sim.ros.diagnostics import (
     DIAGNOSTICS_PERIOD,
     STATUS_PERIOD,
@@ -80,16 +84,19 @@ from gear_rig_sim.ros.diagnostics import (
     report,
     status_line,
 )
-from gear_rig_sim.ros.messages import TOPICS
 from gear_rig_sim.ros.pacing import Pacer
-from gear_rig_sim.ros.schedule import MessageSchedule, Outgoing, stamp_ns
 from gear_rig_sim.ros.transport.base import Logger, Publisher, Transport
+
+#: Shortest wall-clock interval between two DEBUG lines about the ticks, s.
+TICK_DEBUG_PERIOD = 1.0
 
 
 class _NodeLogger(Logger, Protocol):
-    """The node's logger with ERROR level (rclpy's and Python's loggers both have it)."""
+    """The node's logger with ERROR and DEBUG levels (rclpy's and Python's loggers both have them)."""
 
     def error(self, msg: str) -> Any: ...
+
+    def debug(self, msg: str) -> Any: ...
 
 
 class Sink(Protocol):
@@ -122,6 +129,10 @@ RigSink = Sink | MessageSink
 SinkFactory = Callable[[Parameters, Callable[[str], str]], Sequence[RigSink]]
 
 
+def _switches(count: int, last: str) -> str:
+    return last if count == 1 else f"{count} drive mode switches (the last shown): {last}"
+
+
 class Rig:
     """The live rig on one transport.
 
@@ -130,6 +141,8 @@ class Rig:
         transport: the middleware (:func:`gear_rig_sim.ros.transport.make_transport`).
         sinks: :class:`Sink` (blocks) and :class:`MessageSink` (published messages) objects.
         simulator: an existing simulator (default: a new one from ``params``).
+        paused: built paused (a managed node's configuration): nothing advances or is
+            published until :meth:`start`.
     """
 
     def __init__(
@@ -138,28 +151,39 @@ class Rig:
         transport: Transport,
         sinks: Sequence[RigSink] = (),
         simulator: Simulator | None = None,
+        paused: bool = False,
     ) -> None:
         self.params = params
         self.transport = transport
+        self._log = cast(_NodeLogger, transport.logger)
         self.sim = simulator if simulator is not None else Simulator(params)
+        cached = kernels_cached()
+        if not cached:
+            self._log.info("compiling the model's kernels (numba; about 20 s on a first start, cached afterwards)")
+        started = time.perf_counter()
         self.sim.advance(0)  # compile (or load) the kernel before the clock starts
+        if not cached:
+            self._log.info(f"kernels compiled in {time.perf_counter() - started:.1f} s")
         self.stats = RigStats()
         self._sinks = list(sinks)
         self._message_sinks = [sink for sink in self._sinks if isinstance(sink, MessageSink)]
         self._block_sinks = [sink for sink in self._sinks if not isinstance(sink, MessageSink)]
         self._schedule = MessageSchedule(params)
-        self._log = cast(_NodeLogger, transport.logger)
         self._period = params.sample_period
         self.pacer = Pacer(self._period, 1.0 / params.rig.tick_rate, params.rig.real_time_factor)
         self.pacer.anchor(0.0, self.sim.sample_index)
         self.inbox = CommandInbox(params, self._log)
+        #: mode switches, said at most once a second (a command flood switches thousands of times)
+        self._switches = HeldBackLog(lambda line: self._log.info(line), REFUSAL_LOG_PERIOD, _switches)
         self._window = DiagnosticsWindow()
         self._stopping = threading.Event()
         self._tick_lock = threading.RLock()
         self._running = False  # between run()'s start and finish(): commands trigger ticks
+        self._paused = paused  # a managed node's inactive state: no ticks until start() again
         self._finished = False
         self.failure: SimulationError | None = None  #: why the simulation stopped, if it failed
         self._last_status = -math.inf
+        self._last_tick_debug = -math.inf
         self._newest: np.ndarray | None = None  # the newest published sample (a column of the block)
         self._last_event: Event | None = None  # the newest event published on ~/events
         self._publishers: dict[str, Publisher] = {}
@@ -170,9 +194,15 @@ class Rig:
         transport.create_subscription(TOPICS["torque_cmd"], self._on_torque_cmd)
         transport.create_subscription(TOPICS["speed_cmd"], self._on_speed_cmd)
         transport.create_subscription(TOPICS["load_cmd"], self._on_load_cmd)
-        transport.on_parameter_change(lambda changes: self.inbox.parameter_change(changes, transport.now()))
+        transport.on_parameter_change(self._on_parameter_change)
 
     # --- inputs (any thread) ----------------------------------------------------------------
+    def _on_parameter_change(self, changes: dict[str, Any]) -> str | None:
+        reason = self.inbox.parameter_change(changes, self.transport.now())
+        shown = ", ".join(f"{k} = {v!r}" for k, v in changes.items())
+        self._log.debug(f"parameter change {shown}: " + ("accepted" if reason is None else f"refused ({reason})"))
+        return reason
+
     def _on_torque_cmd(self, msg: Any) -> None:
         self._commanded(self.inbox.torque_command(float(msg.data), self.transport.now()))
 
@@ -199,7 +229,18 @@ class Rig:
         now = self.transport.now()
         self.pacer.anchor(now, self.sim.sample_index)
         self._window.restart(Snapshot.take(now, self.sim.sample_index, self.stats))
+        self._paused = False
         self._running = True
+
+    def pause(self) -> None:
+        """Publish what the wall clock has made due, then stop advancing (a managed node's
+        deactivation); the model keeps its state, and :meth:`start` resumes from it without
+        catching up the paused time. Commands received meanwhile apply at the next tick."""
+        with self._tick_lock:
+            self._tick(final=False)
+            self._publish_diagnostics()
+            self._running = False
+            self._paused = True
 
     def run(self, duration: float | None = None) -> RigStats:
         """Run until stopped (signal, :meth:`request_stop`) or ``duration`` simulated seconds.
@@ -211,7 +252,7 @@ class Rig:
         self.start(duration)
         self.transport.create_timer(self.pacer.tick_period, self.tick)
         self.transport.create_timer(DIAGNOSTICS_PERIOD, self.publish_diagnostics)
-        self._log.info(self._start_line())
+        self._log.info(self.start_line())
         try:
             if not self._stopping.is_set():
                 self.transport.spin()
@@ -221,7 +262,8 @@ class Rig:
             raise self.failure
         return self.stats
 
-    def _start_line(self) -> str:
+    def start_line(self, state: str = "running") -> str:
+        """The start line: node, ``state``, backend, model, rates, drive, sinks."""
         p = self.params
         node = self.transport.node_path
         sinks = [
@@ -230,7 +272,7 @@ class Rig:
             for sink in self._sinks
         ]
         return (
-            f"rig {node} running on {self.transport.name}: {p.model} model, dt {p.integrator.dt:g} s, "
+            f"rig {node} {state} on {self.transport.name}: {p.model} model, dt {p.integrator.dt:g} s, "
             f"{p.output.sample_rate:g} Hz output, {p.rig.tick_rate:g} Hz ticks, "
             f"{p.rig.publish_rate:g} Hz per-quantity topics, real-time factor {self.pacer.real_time_factor:g}, "
             + self._drive_text() + "".join(f"; {s}" for s in sinks)
@@ -258,8 +300,10 @@ class Rig:
         if inputs.profile is not None:
             p = inputs.profile
             self.sim.start_profile(p.type, p.torque, p.speed, p.start, p.duration)
+            self._log.debug(f"profile {p.type} started at t = {self.sim.time:.6f} s ({p.start:g} s from now)")
         if inputs.real_time_factor is not None:
             self.pacer.retime(inputs.real_time_factor, self.transport.now(), self.sim.sample_index)
+            self._log.debug(f"real-time factor {inputs.real_time_factor:g} from t = {self.sim.time:.6f} s")
         received = None
         for command in (inputs.load, inputs.drive):
             if command is not None and self._apply(command):
@@ -283,9 +327,13 @@ class Rig:
             else:
                 self._log.warning(f"parameter not applied: {reason}")
             return False
+        source = TOPICS[f"{command.kind}_cmd"].name if command.command else "a parameter change"
         if self.sim.mode != mode:
-            source = TOPICS[f"{command.kind}_cmd"].name if command.command else "a parameter change"
-            self._log.info(f"drive switched from {mode} to {self.sim.mode} mode by {source}: {self._drive_setting()}")
+            self._switches.note(
+                self.transport.now(), f"drive switched from {mode} to {self.sim.mode} mode by {source}: "
+                f"{self._drive_setting()}"
+            )
+        self._log.debug(f"{command.kind} {command.value:g} applied at t = {self.sim.time:.6f} s (from {source})")
         return True
 
     def tick(self, final: bool = False) -> None:
@@ -295,7 +343,7 @@ class Rig:
             self._tick(final)
 
     def _tick(self, final: bool) -> None:
-        if self._finished or self.failure is not None:
+        if self._finished or self._paused or self.failure is not None:
             return
         start = self.transport.now()
         received = self._apply_inputs()
@@ -322,6 +370,12 @@ class Rig:
             st.overruns += 1
         st.lag = self.pacer.lag(end, self.sim.sample_index)
         self._window.note_lag(st.lag)
+        if end - self._last_tick_debug >= TICK_DEBUG_PERIOD:
+            self._last_tick_debug = end
+            self._log.debug(
+                f"tick {st.ticks}: {n} samples to t = {self.sim.time:.6f} s in {1e3 * (end - start):.2f} ms, "
+                f"lag {1e3 * st.lag:.1f} ms, {st.overruns} overruns so far"
+            )
         if self.pacer.done(self.sim.sample_index) and not final:
             self.request_stop()
 
@@ -333,8 +387,10 @@ class Rig:
         self.request_stop()
 
     def _publish(self, outgoing: Sequence[Outgoing]) -> None:
-        """Publish, then hand the same messages (serialized once) to the recording sinks."""
-        for item in outgoing:
+        """Publish, ``/clock`` first (a ``use_sim_time`` node is never behind a stamp the data it
+        then gets carries), then hand the same messages (serialized once, in log-time order) to
+        the recording sinks."""
+        for item in sorted(outgoing, key=lambda item: item.key != "clock"):  # stable: the rest in order
             self._publishers[item.key].publish_cdr(item.cdr)
         for sink in self._message_sinks:
             sink.write_messages(outgoing)
@@ -383,6 +439,7 @@ class Rig:
         values = self.diagnostic_values()
         now = self.transport.now()
         self.inbox.refusals.flush(now)
+        self._switches.flush(now)
         due = now - self._last_status >= STATUS_PERIOD - 0.5 * DIAGNOSTICS_PERIOD
         if due and self._running and self.failure is None:
             self._last_status = now
@@ -396,14 +453,25 @@ class Rig:
 
     # --- stopping -----------------------------------------------------------------------------
     def finish(self) -> None:
-        """Publish the last block and the last diagnostics, close the sinks and the transport."""
+        """Publish the last block and the last diagnostics, close the sinks and the transport;
+        harmless to repeat."""
+        if self._finished:
+            return
+        self.close()
+        self.transport.shutdown()
+
+    def close(self) -> None:
+        """Publish the last block and the last diagnostics and close the sinks, leaving the
+        transport up (a managed node's cleanup); harmless to repeat."""
         if self._finished:
             return
         self._running = False
         try:
-            self.tick(final=True)
-            self.publish_diagnostics()
+            if not self._paused:  # a paused rig has published its block and diagnostics
+                self.tick(final=True)
+                self.publish_diagnostics()
             self.inbox.refusals.flush(math.inf)
+            self._switches.flush(math.inf)
         except GearRigError as exc:
             self._log.warning(f"last block not published: {exc}")
         finally:
@@ -415,13 +483,14 @@ class Rig:
                     sink.close()
                 except Exception as exc:  # noqa: BLE001 - one failing sink must not keep the others open
                     self._log.warning(f"closing {type(sink).__name__} failed: {exc}")
-            self.transport.shutdown()
-        self._log.info(
-            f"rig stopped at t = {self.sim.time:.6f} s after {self.stats.samples} samples, "
-            f"{self.stats.overruns} overruns, {self.stats.commands_accepted} commands accepted, "
-            f"{self.stats.commands_dropped} refused, {self.stats.commands_superseded} superseded"
-            + (" (simulation failed)" if self.failure is not None else "")
-        )
+            # said while the node exists, so that /rosout carries it too; the transport's
+            # shutdown then waits for reliable readers to acknowledge it
+            self._log.info(
+                f"rig stopped at t = {self.sim.time:.6f} s after {self.stats.samples} samples, "
+                f"{self.stats.overruns} overruns, {self.stats.commands_accepted} commands accepted, "
+                f"{self.stats.commands_dropped} refused, {self.stats.commands_superseded} superseded"
+                + (" (simulation failed)" if self.failure is not None else "")
+            )
 
 
 __all__ = [

@@ -72,8 +72,8 @@ def run_one(spec: RunSpec, out_dir: str | Path) -> dict[str, Any]:
     Never raises for a problem of the run itself: a bad override, a failed integration or a
     write error gives a ``failed`` row with the reason.
     """
-    from gear_rig_sim.model.params import load_params
     from gear_rig_sim.recording.batch import record_simulation
+    from gear_rig_sim.ros.params_file import load_params
 
     started = time.perf_counter()
     try:
@@ -126,8 +126,8 @@ def warm_up() -> float:
     """Compile (or load from numba's cache) the kernels and prime the serializers by recording
     a 1 ms run into a temporary folder; returns the seconds it took. Executors call this once
     per worker process, so no run pays it."""
-    from gear_rig_sim.model.params import load_params
     from gear_rig_sim.recording.batch import record_simulation
+    from gear_rig_sim.ros.params_file import load_params
 
     started = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="gear_rig_sim-warm-") as scratch:

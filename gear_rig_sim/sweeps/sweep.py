@@ -61,20 +61,20 @@ from typing import IO, Any
 
 from gear_rig_sim.errors import ConfigError, DatasetError
 from gear_rig_sim.interrupts import interrupt, stop_on_signals
-from gear_rig_sim.model.params import MAX_YAML_DEPTH, load_yaml, read_text
 from gear_rig_sim.progress import ProgressBar
 from gear_rig_sim.sweeps.executors import Executor, check_executor, make_executor, shares_process
 from gear_rig_sim.sweeps.lock import OutputLock
 from gear_rig_sim.sweeps.runs import COLUMNS, DONE, FAILED, INTERRUPTED, PENDING, Row, RunSpec, manifest_row
 from gear_rig_sim.sweeps.storage import PROCESS_LOCAL_SCHEMES, Location
+from gear_rig_sim.yaml12 import MAX_YAML_DEPTH, MAX_YAML_NODES, load_yaml, read_text
 
 MANIFEST_JSON = "manifest.json"
 MANIFEST_CSV = "manifest.csv"
 
 #: Deepest nesting of a scenario or base parameter file (the parameter files' bound).
 MAX_DEPTH = MAX_YAML_DEPTH
-#: Most YAML values in one file (an alias counts each time it is used).
-MAX_NODES = 100_000
+#: Most YAML values in one file (an alias counts each time it is used; load_yaml's bound).
+MAX_NODES = MAX_YAML_NODES
 #: Largest scenario file and base parameter file, bytes.
 MAX_SCENARIO_BYTES = 16 * 2**20
 MAX_BASE_BYTES = 2**20
@@ -148,7 +148,7 @@ def _check_tree(tree: Any, key: str, subject: str, params: bool) -> None:
 
 
 def _yaml_file(path: Path, key: str, what: str, limit: int, params: bool = False) -> Any:
-    """The YAML tree of a small UTF-8 file (:func:`gear_rig_sim.model.params.read_text` and
+    """The YAML tree of a small UTF-8 file (:func:`gear_rig_sim.yaml12.read_text` and
     ``load_yaml``), bounded in nesting and size; any other file is a ConfigError (``key``: problem)."""
     try:
         tree = load_yaml(read_text(path, what, limit), str(path))
@@ -161,7 +161,8 @@ def _yaml_file(path: Path, key: str, what: str, limit: int, params: bool = False
 def _check_base(base: Path, key: str) -> None:
     """The base parameter file must read as parameters with known names (values are checked per
     run, with the run's overrides)."""
-    from gear_rig_sim.model.params import check_names, yaml_values
+    from gear_rig_sim.model.params import check_names
+    from gear_rig_sim.ros.params_file import yaml_values
 
     subject = f"the base parameter file {base}"
     tree = _yaml_file(base, key, "the base parameter file", MAX_BASE_BYTES, params=True)
@@ -327,7 +328,7 @@ def _number(value: Any) -> float:
 def _expected_samples(spec: RunSpec) -> int | str:
     """How many samples the run records, or why its parameters do not load."""
     from gear_rig_sim.model.channels import samples_in
-    from gear_rig_sim.model.params import load_params
+    from gear_rig_sim.ros.params_file import load_params
 
     try:
         return samples_in(spec.duration, load_params(spec.base, spec.overrides).sample_period)

@@ -51,7 +51,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from gear_rig_sim.model.params import GearBody, Parameters
+from gear_rig_sim.model.params import Parameters
+from gear_rig_sim.model.sections import GearBody
 
 FloatArray = NDArray[np.float64]
 

@@ -1,9 +1,9 @@
 """The middleware seam: the small interface the rig needs, and the name -> backend table.
 
 A transport is one ROS node on one middleware. It makes publishers and subscriptions for the
-topics of :data:`gear_rig_sim.ros.messages.TOPICS`, runs timers on a steady clock and calls every
+topics of :data:`gear_rig_sim.messages.interface.TOPICS`, runs timers on a steady clock and calls every
 callback from :meth:`Transport.spin` (one thread). Messages in and out are the ``rosbags`` Jazzy
-type store's values (:mod:`gear_rig_sim.ros.messages`); converting them to the middleware's own
+type store's values (:mod:`gear_rig_sim.messages.interface`); converting them to the middleware's own
 types is the backend's job.
 
 Backends are imported lazily (:data:`BACKENDS`), so the core and the batch tools run without
@@ -18,8 +18,8 @@ from collections.abc import Callable, Iterable, Mapping
 from typing import Any, Protocol
 
 from gear_rig_sim.errors import TransportError
+from gear_rig_sim.messages.interface import NODE_NAME, TopicSpec, resolve_topic
 from gear_rig_sim.model.params import Parameters
-from gear_rig_sim.ros.messages import NODE_NAME, TopicSpec, resolve_topic
 
 Callback = Callable[[Any], None]
 
@@ -33,6 +33,10 @@ RCL_NODE_PARAMETERS = ("use_sim_time", "start_type_description_service")
 #: ``handler(changes)`` gets parameter changes by dotted name and returns ``None`` to accept
 #: them or a reason to refuse them.
 ParameterHandler = Callable[[dict[str, Any]], "str | None"]
+
+#: ``handler(transition)`` carries out a managed node's transition (``configure``, ``activate``,
+#: ``deactivate``, ``cleanup``, ``shutdown``) and returns ``None``, or a reason that fails it.
+TransitionHandler = Callable[[str], "str | None"]
 
 
 class Publisher(Protocol):
@@ -105,6 +109,16 @@ class Transport(Protocol):
         """Have ``handler`` accept or refuse run-time parameter changes (where there are any)."""
 
 
+class ManagedTransport(Transport, Protocol):
+    """A transport whose node is a managed (lifecycle) node (the ``rclpy`` side)."""
+
+    def on_transition(self, handler: TransitionHandler) -> None:
+        """Have ``handler`` carry out the node's lifecycle transitions."""
+
+    def destroy_endpoints(self) -> None:
+        """Remove the publishers, subscriptions and parameter handler made so far."""
+
+
 #: Backend name -> ``module:class``, imported on first use.
 BACKENDS: dict[str, str] = {
     "rclpy": "gear_rig_sim.ros.transport.rclpy_backend:RclpyTransport",
@@ -169,9 +183,11 @@ __all__ = [
     "RCL_NODE_PARAMETERS",
     "Callback",
     "Logger",
+    "ManagedTransport",
     "ParameterHandler",
     "Publisher",
     "Timer",
+    "TransitionHandler",
     "Transport",
     "backend_class",
     "make_transport",

@@ -43,8 +43,9 @@ from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 
 from gear_rig_sim.errors import TransportError
-from gear_rig_sim.model.params import Parameters, check_names, load_yaml, read_text
-from gear_rig_sim.ros.messages import NODE_NAME, TYPESTORE, QosProfile, TopicSpec, from_fields, type_hash
+from gear_rig_sim.messages.interface import NODE_NAME, TOPICS, TYPESTORE, QosProfile, TopicSpec, from_fields, type_hash
+from gear_rig_sim.model.params import Parameters, check_names
+from gear_rig_sim.ros import qos_overrides
 from gear_rig_sim.ros.transport.base import (
     RCL_NODE_PARAMETERS,
     Callback,
@@ -53,7 +54,7 @@ from gear_rig_sim.ros.transport.base import (
     wait_in_turn,
 )
 from gear_rig_sim.ros.transport.discovery import cyclone_config, domain_id
-from gear_rig_sim.ros.transport.ros_args import params_file_values, parse_ros_args
+from gear_rig_sim.ros.transport.ros_args import parse_ros_args, read_params_file
 from gear_rig_sim.ros.transport.timers import SteadyTimer, TimerSchedule
 
 # --- IDL structs: the Jazzy .msg files, field for field --------------------------------------
@@ -192,6 +193,18 @@ class ParticipantEntitiesInfo(IdlStruct, typename="rmw_dds_common::msg::dds_::Pa
     node_entities_info_seq: sequence[NodeEntitiesInfo] = field(default_factory=list)
 
 
+@final
+@dataclass
+class Log(IdlStruct, typename="rcl_interfaces::msg::dds_::Log_"):
+    stamp: Time = field(default_factory=Time)
+    level: uint8 = 0
+    name: str = ""
+    msg: str = ""
+    file: str = ""
+    function: str = ""
+    line: uint32 = 0
+
+
 #: ROS 2 type name -> IDL struct.
 IDL_TYPES: dict[str, type[IdlStruct]] = {
     "builtin_interfaces/msg/Time": Time,
@@ -211,10 +224,17 @@ IDL_TYPES: dict[str, type[IdlStruct]] = {
     "rmw_dds_common/msg/Gid": Gid,
     "rmw_dds_common/msg/NodeEntitiesInfo": NodeEntitiesInfo,
     "rmw_dds_common/msg/ParticipantEntitiesInfo": ParticipantEntitiesInfo,
+    "rcl_interfaces/msg/Log": Log,
 }
 
 DISCOVERY_TOPIC = "ros_discovery_info"
 DISCOVERY_TYPE = "rmw_dds_common/msg/ParticipantEntitiesInfo"
+#: ``/rosout``: what rcl publishes a node's log lines on, with rcl's QoS (reliable, transient
+#: local, keep last 1000; the 10 s lifespan is left out: Cyclone's Python API has no writer
+#: lifespan that rmw_cyclonedds matches on).
+ROSOUT_TOPIC = "rt/rosout"
+ROSOUT_TYPE = "rcl_interfaces/msg/Log"
+ROSOUT_QOS = QosProfile(depth=1000, transient_local=True)
 
 
 def dds_type_name(msgtype: str) -> str:
@@ -314,13 +334,20 @@ def endpoint_qos(profile: QosProfile, msgtype: str) -> Qos:
     )
     durability = Policy.Durability.TransientLocal if profile.transient_local else Policy.Durability.Volatile
     history = Policy.History.KeepAll if profile.keep_all else Policy.History.KeepLast(depth=profile.depth)
-    return Qos(
+    policies = [
         reliability,
         durability,
         history,
         Policy.DataRepresentation(use_cdrv0_representation=True),
         Policy.Userdata(data=user_data(msgtype)),
-    )
+    ]
+    if profile.transient_local:
+        # what a late-joining reader gets is the durability service's history (Cyclone keeps
+        # only the last sample by default): the topic's own, as rmw_cyclonedds sets it
+        policies.append(Policy.DurabilityService(
+            cleanup_delay=0, history=history, max_samples=-1, max_instances=-1, max_samples_per_instance=-1,
+        ))
+    return Qos(*policies)
 
 
 # --- domains are per process and per id, like rmw_cyclonedds' -------------------------------
@@ -359,6 +386,29 @@ def _release_domain(did: int) -> None:
 
 
 # --- the transport -----------------------------------------------------------------------------
+
+
+class RosoutHandler(logging.Handler):
+    """Publishes the node logger's records on ``/rosout`` as rcl_interfaces/msg/Log, as rcl does
+    for a ROS 2 node (a write that fails is dropped, not logged: that would recurse)."""
+
+    def __init__(self, writer: DataWriter) -> None:
+        super().__init__()
+        self._writer = writer
+        self._log = TYPESTORE.types[ROSOUT_TYPE]
+        self._time = TYPESTORE.types["builtin_interfaces/msg/Time"]
+
+    def emit(self, record: logging.LogRecord) -> None:
+        try:
+            seconds = int(record.created)
+            msg = self._log(
+                stamp=self._time(sec=seconds, nanosec=int((record.created - seconds) * 1e9)),
+                level=min(max(record.levelno // 10 * 10, 10), 50), name=record.name, msg=record.getMessage(),
+                file=record.pathname, function=record.funcName, line=record.lineno,
+            )
+            ddspy_write(self._writer._ref, padded(bytes(TYPESTORE.serialize_cdr(msg, ROSOUT_TYPE))))
+        except Exception:  # noqa: BLE001 - a log line must never take the rig down
+            self.handleError(record)
 
 
 class DdsPublisherHandle:
@@ -431,9 +481,18 @@ class DdsTransport:
         self._ros_args = parse_ros_args(args or ())
         self.node_name = self._ros_args.node_name or node_name
         self.namespace = self._ros_args.namespace or namespace
+        given = self._ros_parameter_values()
+        endpoints = [(self.resolve(spec.name), "subscription" if spec.incoming else "publisher")
+                     for spec in TOPICS.values()]
+        self._qos_overrides = qos_overrides.check(
+            {name: value for name, value in given.items() if qos_overrides.is_override(name)}, endpoints
+        )
         self.domain_id = domain_id() if ros_domain_id is None else ros_domain_id
         self._config = cyclone_config() if config is None else config
         self._logger = logging.getLogger(self.node_name)
+        level = self._ros_args.log_levels.get(self.node_name, self._ros_args.log_levels.get(""))
+        if level is not None:
+            self._logger.setLevel(level)
         _acquire_domain(self.domain_id, self._config)
         self._closed = False
         try:
@@ -456,8 +515,14 @@ class DdsTransport:
         self._writer_gids: list[bytes] = []
         self._reader_gids: list[bytes] = []
         self._discovery: Optional[DataWriter] = None
+        self._rosout: Optional[RosoutHandler] = None
         if announce:
             self._discovery = self._writer(DISCOVERY_TOPIC, DISCOVERY_TYPE, QosProfile(depth=1, transient_local=True))
+            if self._ros_args.rosout:
+                rosout = self._writer(ROSOUT_TOPIC, ROSOUT_TYPE, ROSOUT_QOS)
+                self._writer_gids.append(rosout.guid.bytes)
+                self._rosout = RosoutHandler(rosout)
+                self._logger.addHandler(self._rosout)
             self._announce()
 
     # --- endpoints --------------------------------------------------------------------------
@@ -475,6 +540,10 @@ class DdsTransport:
         if dds_name not in self._topics:
             self._topics[dds_name] = Topic(self._participant, dds_name, IDL_TYPES[msgtype])
         return self._topics[dds_name]
+
+    def _qos(self, topic: TopicSpec, entity: str) -> QosProfile:
+        """The topic's QoS with this node's ``qos_overrides.*`` for ``entity`` applied."""
+        return qos_overrides.applied(topic.qos, self._qos_overrides, self.resolve(topic.name), entity)
 
     def _writer(self, dds_name: str, msgtype: str, profile: QosProfile) -> DataWriter:
         writer = DataWriter(self._publisher, self._topic(dds_name, msgtype), qos=endpoint_qos(profile, msgtype))
@@ -499,7 +568,7 @@ class DdsTransport:
 
     def create_publisher(self, topic: TopicSpec) -> DdsPublisherHandle:
         """A publisher for ``topic`` with its QoS and type hash."""
-        writer = self._writer(self.topic_name(topic.name), topic.msgtype, topic.qos)
+        writer = self._writer(self.topic_name(topic.name), topic.msgtype, self._qos(topic, "publisher"))
         self._writer_gids.append(writer.guid.bytes)
         self._announce()
         handle = DdsPublisherHandle(writer, topic.msgtype, self._logger)
@@ -509,7 +578,8 @@ class DdsTransport:
     def create_subscription(self, topic: TopicSpec, callback: Callback) -> None:
         """Call ``callback(msg)`` (a rosbags value) from :meth:`spin` for each sample received."""
         dds_topic = self._topic(self.topic_name(topic.name), topic.msgtype)
-        reader = DataReader(self._subscriber, dds_topic, qos=endpoint_qos(topic.qos, topic.msgtype))
+        qos = endpoint_qos(self._qos(topic, "subscription"), topic.msgtype)
+        reader = DataReader(self._subscriber, dds_topic, qos=qos)
         condition = ReadCondition(reader, SampleState.Any | ViewState.Any | InstanceState.Any)
         self._waitset.attach(condition)
         self._subscriptions.append(_Subscription(reader, condition, topic.msgtype, callback))
@@ -529,16 +599,20 @@ class DdsTransport:
         info = ParticipantEntitiesInfo(gid=Gid(list(self._participant.guid.bytes)), node_entities_info_seq=[node])
         self._discovery.write(info)
 
+    def _ros_parameter_values(self) -> dict[str, Any]:
+        """The ``--ros-args`` params files' values for this node, then the ``-p`` values."""
+        values: dict[str, Any] = {}
+        for path in self._ros_args.params_files:
+            values.update(read_params_file(path, self.node_path))
+        values.update(self._ros_args.parameters)
+        return values
+
     def parameters(self, defaults: Parameters) -> Parameters:
         """``defaults`` with the ``--ros-args`` params files and ``-p`` values applied (plain DDS
-        has no parameter services, so they do not change while the node runs)."""
-        overrides: dict[str, Any] = {}
-        for path in self._ros_args.params_files:
-            tree = load_yaml(read_text(path, "a ROS 2 params file"), path)
-            overrides.update(params_file_values(tree, self.node_path, path))
-        overrides.update(self._ros_args.parameters)
-        for name in RCL_NODE_PARAMETERS:
-            overrides.pop(name, None)
+        has no parameter services, so they do not change while the node runs; the QoS
+        overrides among them were applied to the endpoints)."""
+        overrides = {name: value for name, value in self._ros_parameter_values().items()
+                     if not qos_overrides.is_override(name) and name not in RCL_NODE_PARAMETERS}
         check_names(overrides, f"ROS parameter of node {self.node_path}")
         return defaults.with_overrides(overrides) if overrides else defaults
 
@@ -599,6 +673,8 @@ class DdsTransport:
             return
         self._closed = True
         self._stop.set()
+        if self._rosout is not None:
+            self._logger.removeHandler(self._rosout)
         wait_in_turn(handle.wait_for_acks for handle in self._publishers)
         self._timers.clear()
         self._subscriptions.clear()

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping
+from pathlib import Path
 
 from gear_rig_sim.errors import TransportError
 
@@ -57,13 +58,17 @@ def domain_id(env: Mapping[str, str] | None = None) -> int:
     return value
 
 
-def loopback_config() -> str:
-    """Cyclone DDS on 127.0.0.1 only: no multicast, 127.0.0.1 the only discovery peer."""
+def loopback_config(select_interface: bool = True) -> str:
+    """Cyclone DDS on 127.0.0.1 only: no multicast, 127.0.0.1 the only discovery peer; with
+    ``select_interface`` False the interface is left to the user's configuration (Cyclone
+    refuses an interface selected twice)."""
+    interfaces = (
+        '<Interfaces><NetworkInterface address="127.0.0.1" multicast="false"/></Interfaces>'
+        if select_interface else ""
+    )
     return (
         "<CycloneDDS><Domain>"
-        "<General><Interfaces>"
-        '<NetworkInterface address="127.0.0.1" multicast="false"/>'
-        "</Interfaces><AllowMulticast>false</AllowMulticast></General>"
+        f"<General>{interfaces}<AllowMulticast>false</AllowMulticast></General>"
         "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
         f"<MaxAutoParticipantIndex>{MAX_AUTO_PARTICIPANT_INDEX}</MaxAutoParticipantIndex>"
         '<Peers><Peer address="127.0.0.1"/></Peers></Discovery>'
@@ -71,11 +76,30 @@ def loopback_config() -> str:
     )
 
 
+def selects_interfaces(uri: str) -> bool:
+    """Whether a ``CYCLONEDDS_URI`` (inline XML and file URIs or paths, comma separated) selects
+    network interfaces itself (``General/Interfaces`` or the older ``NetworkInterfaceAddress``)."""
+    for part in (piece.strip() for piece in uri.split(",")):
+        text = part
+        if part and not part.startswith("<"):
+            try:
+                text = Path(part.removeprefix("file://")).read_text(encoding="utf-8", errors="replace")
+            except OSError:
+                continue  # Cyclone itself reports a file it cannot read
+        if "<Interfaces" in text or "NetworkInterfaceAddress" in text:
+            return True
+    return False
+
+
 def discovery_config(env: Mapping[str, str] | None = None) -> str:
-    """The fragment for the discovery range ('' when Cyclone's defaults apply)."""
+    """The fragment for the discovery range ('' when Cyclone's defaults apply). Under
+    ``LOCALHOST`` a ``CYCLONEDDS_URI`` that selects interfaces itself (the loopback, a common
+    recipe) keeps its selection; the fragment then only turns multicast off and names
+    127.0.0.1 as the discovery peer."""
+    env = os.environ if env is None else env
     selected = discovery_range(env)
     if selected == "LOCALHOST":
-        return loopback_config()
+        return loopback_config(select_interface=not selects_interfaces(env.get("CYCLONEDDS_URI", "")))
     if selected == "OFF":
         return (
             "<CycloneDDS><Domain><General><AllowMulticast>false</AllowMulticast></General>"
@@ -108,4 +132,5 @@ __all__ = [
     "domain_id",
     "localhost_env",
     "loopback_config",
+    "selects_interfaces",
 ]

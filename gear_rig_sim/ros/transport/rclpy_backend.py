@@ -1,6 +1,6 @@
 """The ``rclpy`` transport: a real ``rclpy.node.Node`` named ``gear_rig`` (ROS 2 Jazzy).
 
-Named ``rclpy_backend`` rather than ``rclpy``: a module ``gear_rig_sim/transport/rclpy.py``
+Named ``rclpy_backend`` rather than ``rclpy``: a module named ``rclpy`` in this folder
 would be found instead of the real ``rclpy`` by any code run with this folder on ``sys.path``.
 
 - **Context.** The node lives in a private :class:`rclpy.context.Context`, initialised with
@@ -8,13 +8,23 @@ would be found instead of the real ``rclpy`` by any code run with this folder on
   rclpy's signal handlers: the rig stops itself on SIGINT/SIGTERM, publishing its last block.
   Errors of ``rclpy.init`` and of the parameter overrides become a :class:`ConfigError`.
 - **Parameters.** Every entry of :data:`gear_rig_sim.model.params.SCHEMA` is declared under its
-  dotted name with the type of its default (``ros2 param describe`` shows unit, source and
-  rule). An integer given for a floating-point parameter (``-p load.drive_torque:=20``,
-  ``ros2 param set ... 25``) is taken as that double. A change is validated as a whole
-  parameter set, then offered to the rig, which refuses what cannot change while it runs.
+  dotted name with the type of its default; ``ros2 param describe`` shows unit, source and rule,
+  the range the schema bounds give (``floating_point_range``/``integer_range``; the drive
+  torques within ±``load.max_torque``), and ``read_only`` for what cannot change while the rig
+  runs (everything but :data:`~gear_rig_sim.model.params.LIVE_PARAMETERS`). An integer given for
+  a floating-point parameter (``-p load.drive_torque:=20``, ``ros2 param set ... 25``) is taken
+  as that double. A change is validated as a whole parameter set, then offered to the rig.
+- **QoS overrides.** Every publisher and subscription takes ROS 2's
+  ``qos_overrides.<topic>.<publisher|subscription>.<reliability|durability|history|depth>``
+  (rclpy's ``QoSOverridingOptions``), checked first by :mod:`gear_rig_sim.ros.qos_overrides`.
 - **Messages.** Publishers send the CDR bytes of the rosbags Jazzy type store (the same bytes
   the ``dds`` side and the recorder write); subscriptions are raw and decoded by rosbags. No
   conversion to rclpy's message classes happens on the hot path.
+- **Managed node.** With ``lifecycle=True`` the node is an rclpy ``LifecycleNode``
+  (:class:`GearRigLifecycleNode`, the ``lifecycle_msgs`` services ``~/change_state``,
+  ``~/get_state``, ...); its transitions are handed to the handler of :meth:`RclpyTransport.on_transition`
+  (:class:`gear_rig_sim.ros.lifecycle.ManagedRig`), and :meth:`RclpyTransport.destroy_endpoints`
+  removes the publishers and subscriptions again on cleanup.
 - **Threads.** :meth:`RclpyTransport.spin` runs the timers on the calling thread (the steady
   clock, :mod:`.timers`) while a single-threaded executor on a second thread serves the
   subscriptions and the parameter services; :meth:`spin` joins that thread before it returns,
@@ -32,21 +42,33 @@ from contextlib import contextmanager
 from typing import Any
 
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.context import Context
 from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException, ROSInterruptException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.lifecycle import LifecycleNodeMixin, LifecycleState, TransitionCallbackReturn
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher as RosPublisher
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos_overriding_options import QoSOverridingOptions, QoSPolicyKind
 from rclpy.signals import SignalHandlerOptions
+from rclpy.subscription import Subscription as RosSubscription
 
 from gear_rig_sim.errors import ConfigError, TransportError
-from gear_rig_sim.model.params import SCHEMA, Parameters, check_names, default_params, from_flat
-from gear_rig_sim.ros.messages import NODE_NAME, TYPESTORE, QosProfile, TopicSpec
-from gear_rig_sim.ros.transport.base import RCL_NODE_PARAMETERS, Callback, ParameterHandler, wait_in_turn
+from gear_rig_sim.messages.interface import NODE_NAME, TOPICS, TYPESTORE, QosProfile, TopicSpec
+from gear_rig_sim.model.params import LIVE_PARAMETERS, SCHEMA, Parameters, check_names, default_params, from_flat
+from gear_rig_sim.model.schema import Spec
+from gear_rig_sim.ros import qos_overrides
+from gear_rig_sim.ros.transport.base import (
+    RCL_NODE_PARAMETERS,
+    Callback,
+    ParameterHandler,
+    TransitionHandler,
+    wait_in_turn,
+)
+from gear_rig_sim.ros.transport.ros_args import params_files_in, read_params_file
 from gear_rig_sim.ros.transport.timers import SteadyTimer, TimerSchedule
 
 
@@ -84,6 +106,49 @@ def _stderr_held_back() -> Iterator[None]:
         os.write(2, held.read())
 
 
+#: The QoS policies every endpoint lets ``qos_overrides.*`` change.
+OVERRIDABLE = QoSOverridingOptions(
+    policy_kinds=(QoSPolicyKind.RELIABILITY, QoSPolicyKind.DURABILITY, QoSPolicyKind.HISTORY, QoSPolicyKind.DEPTH)
+)
+#: The torques bounded by ``load.max_torque`` (their range is ± its value at start).
+_TORQUES = ("load.drive_torque", "profile.torque")
+_FLOAT_MAX = 1.7976931348623157e308
+_INT_MAX = 2**63 - 1
+
+
+def descriptor(key: str, spec: Spec, max_torque: float) -> ParameterDescriptor:
+    """The ROS descriptor of one schema entry: description with unit and source, the rule,
+    the range of its bounds, read-only unless it may change while the rig runs."""
+    unit = f" [{spec.unit}]" if spec.unit else ""
+    live = key in LIVE_PARAMETERS
+    note = "" if live else "; read-only while the rig runs (restart it to change)"
+    found = ParameterDescriptor(
+        name=key, description=f"{spec.doc}{unit}{note}", additional_constraints=spec.rule, read_only=not live
+    )
+    if isinstance(spec.default, (bool, str)):
+        return found
+    if isinstance(spec.default, int):
+        first = int(spec.rule.partition(">=")[2]) if spec.rule.startswith("int>=") else -_INT_MAX
+        last = int(spec.maximum) if spec.maximum is not None else _INT_MAX
+        found.integer_range = [IntegerRange(from_value=first, to_value=last, step=1)]
+        return found
+    low: float = -_FLOAT_MAX
+    high: float = _FLOAT_MAX
+    if spec.rule in ("positive", "nonnegative", "fraction"):
+        low = 0.0
+    if spec.rule == "fraction":
+        high = 1.0
+    if spec.minimum is not None:
+        low = max(low, spec.minimum)
+    if spec.maximum is not None:
+        high = min(high, spec.maximum)
+    if key in _TORQUES:
+        low, high = -max_torque, max_torque
+    if (low, high) != (-_FLOAT_MAX, _FLOAT_MAX):
+        found.floating_point_range = [FloatingPointRange(from_value=float(low), to_value=float(high), step=0.0)]
+    return found
+
+
 def _as_double(parameter: Parameter) -> Parameter:
     """An INTEGER value for a floating-point parameter, as the DOUBLE it means."""
     spec = SCHEMA.get(parameter.name)
@@ -102,17 +167,26 @@ class GearRigNode(Node):
         overrides: dict[str, Parameter] = self._parameter_overrides
         for name, parameter in list(overrides.items()):
             overrides[name] = _as_double(parameter)
-        unknown = {name: None for name in overrides if name not in RCL_NODE_PARAMETERS}
+        qos = {name: p.value for name, p in overrides.items() if qos_overrides.is_override(name)}
+        qos_overrides.check(qos, self.endpoints())
+        unknown = {
+            name: None for name in overrides if name not in RCL_NODE_PARAMETERS and not qos_overrides.is_override(name)
+        }
         check_names(unknown, f"ROS parameter of node {self.get_fully_qualified_name()}")
+        # the schema's own words for a bad override, before rclpy's range check at declaration
+        from_flat({**defaults, **{name: p.value for name, p in overrides.items() if name in SCHEMA}})
+        given = overrides.get("load.max_torque")
+        max_torque = given.value if given is not None else defaults["load.max_torque"]
         for key, spec in SCHEMA.items():
-            unit = f" [{spec.unit}]" if spec.unit else ""
-            descriptor = ParameterDescriptor(
-                name=key, description=f"{spec.doc}{unit}", additional_constraints=spec.rule
-            )
-            self.declare_parameter(key, defaults[key], descriptor)
+            self.declare_parameter(key, defaults[key], descriptor(key, spec, float(max_torque)))
         self.handler: ParameterHandler | None = None
         self.add_pre_set_parameters_callback(lambda params: [_as_double(p) for p in params])
         self.add_on_set_parameters_callback(self._on_set_parameters)
+
+    def endpoints(self) -> list[tuple[str, str]]:
+        """(resolved topic, ``publisher`` | ``subscription``) of each of the rig's endpoints."""
+        return [(self.resolve_topic_name(spec.name), "subscription" if spec.incoming else "publisher")
+                for spec in TOPICS.values()]
 
     def values(self) -> dict[str, Any]:
         """The current parameter values by dotted name."""
@@ -128,6 +202,44 @@ class GearRigNode(Node):
             return SetParametersResult(successful=False, reason=str(exc))
         reason = self.handler(changes) if self.handler is not None and changes else None
         return SetParametersResult(successful=reason is None, reason=reason or "")
+
+
+class GearRigLifecycleNode(LifecycleNodeMixin, GearRigNode):
+    """The managed node: :class:`GearRigNode` with rclpy's lifecycle state machine; each
+    transition is handed to :attr:`transitions` (a refusal's reason fails the transition,
+    which then leaves the node in the state it came from)."""
+
+    def __init__(self, node_name: str, defaults: Mapping[str, Any], context: Context) -> None:
+        GearRigNode.__init__(self, node_name, defaults, context)
+        LifecycleNodeMixin.__init__(self)
+        self.transitions: TransitionHandler | None = None
+
+    def _transition(self, name: str) -> TransitionCallbackReturn:
+        reason = self.transitions(name) if self.transitions is not None else None
+        if reason is None:
+            return TransitionCallbackReturn.SUCCESS
+        self.get_logger().error(f"{name} failed: {reason}")
+        return TransitionCallbackReturn.FAILURE
+
+    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """unconfigured -> inactive."""
+        return self._transition("configure")
+
+    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """inactive -> active."""
+        return self._transition("activate")
+
+    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """active -> inactive."""
+        return self._transition("deactivate")
+
+    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """inactive -> unconfigured."""
+        return self._transition("cleanup")
+
+    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """any primary state -> finalized."""
+        return self._transition("shutdown")
 
 
 class RclpyPublisher:
@@ -154,6 +266,7 @@ class RclpyTransport:
         args: the process's command line for ``rclpy.init`` (``[prog, '--ros-args', ...]``).
         defaults: parameter defaults by dotted name (e.g. a config file with ``--set``);
             ROS parameter overrides (params file, ``-p``) win over them.
+        lifecycle: make the node a managed (lifecycle) node.
 
     Raises:
         ConfigError: bad ``--ros-args`` or parameter overrides.
@@ -166,9 +279,12 @@ class RclpyTransport:
         node_name: str = NODE_NAME,
         args: Sequence[str] | None = None,
         defaults: Parameters | None = None,
+        lifecycle: bool = False,
     ) -> None:
         self._context = Context()
         argv = list(args) if args is not None else ["gear_rig_node"]
+        for path in params_files_in(argv):  # the dds side's rules: rcl takes an empty file in silence
+            read_params_file(path, f"/{node_name}")
         try:
             with _stderr_held_back():
                 rclpy.init(args=argv, context=self._context, signal_handler_options=SignalHandlerOptions.NO)
@@ -177,7 +293,8 @@ class RclpyTransport:
             raise ConfigError("--ros-args", _init_error(exc)) from None
         flat = (defaults or default_params()).to_flat()
         try:
-            self._node = GearRigNode(node_name, flat, self._context)
+            node_class = GearRigLifecycleNode if lifecycle else GearRigNode
+            self._node: GearRigNode = node_class(node_name, flat, self._context)
         except ParameterException as exc:
             self._context.try_shutdown()
             raise ConfigError("--ros-args", f"parameter override refused: {exc}") from None
@@ -191,6 +308,7 @@ class RclpyTransport:
         self._closed = False
         self._executor_error: BaseException | None = None
         self._publishers: list[RosPublisher] = []
+        self._subscriptions: list[RosSubscription] = []
 
     @property
     def node(self) -> GearRigNode:
@@ -221,7 +339,9 @@ class RclpyTransport:
 
     def create_publisher(self, topic: TopicSpec) -> RclpyPublisher:
         """A publisher with the topic's QoS."""
-        publisher = self._node.create_publisher(message_class(topic.msgtype), topic.name, ros_qos(topic.qos))
+        publisher = self._node.create_publisher(
+            message_class(topic.msgtype), topic.name, ros_qos(topic.qos), qos_overriding_options=OVERRIDABLE
+        )
         self._publishers.append(publisher)
         return RclpyPublisher(publisher, topic.msgtype)
 
@@ -233,9 +353,33 @@ class RclpyTransport:
             if len(data) >= 4:  # Fast DDS can hand over empty samples from a flooded foreign writer
                 callback(TYPESTORE.deserialize_cdr(data, msgtype))
 
-        self._node.create_subscription(
-            message_class(msgtype), topic.name, receive, ros_qos(topic.qos), raw=True
-        )
+        self._subscriptions.append(self._node.create_subscription(
+            message_class(msgtype), topic.name, receive, ros_qos(topic.qos), raw=True,
+            qos_overriding_options=OVERRIDABLE,
+        ))
+
+    def on_transition(self, handler: TransitionHandler) -> None:
+        """Have ``handler(name)`` carry out the managed node's transitions (``configure``,
+        ``activate``, ``deactivate``, ``cleanup``, ``shutdown``; it returns a reason to fail one).
+
+        Raises:
+            TransportError: the node is not a managed node.
+        """
+        if not isinstance(self._node, GearRigLifecycleNode):
+            raise TransportError("the node is not a managed node (the transport was made without lifecycle=True)")
+        self._node.transitions = handler
+
+    def destroy_endpoints(self) -> None:
+        """Remove every publisher (once reliable readers acknowledged what it sent) and
+        subscription, and the parameter handler: the node as it was before the rig used it."""
+        wait_in_turn(_acknowledged(publisher) for publisher in self._publishers)
+        for publisher in self._publishers:
+            self._node.destroy_publisher(publisher)
+        for subscription in self._subscriptions:
+            self._node.destroy_subscription(subscription)
+        self._publishers.clear()
+        self._subscriptions.clear()
+        self._node.handler = None
 
     def create_timer(self, period: float, callback: Callable[[], None]) -> SteadyTimer:
         """Call ``callback()`` every ``period`` s of the steady clock, from :meth:`spin`."""
@@ -305,4 +449,4 @@ def _init_error(exc: BaseException) -> str:
     return text.split(", at /")[0].removeprefix("failed to initialize rcl: ")
 
 
-__all__ = ["GearRigNode", "RclpyPublisher", "RclpyTransport", "message_class", "ros_qos"]
+__all__ = ["GearRigLifecycleNode", "GearRigNode", "RclpyPublisher", "RclpyTransport", "message_class", "ros_qos"]

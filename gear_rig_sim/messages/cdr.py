@@ -5,7 +5,7 @@ Every tick the rig serializes the same few message types (``std_msgs/Float64``,
 ``rosgraph_msgs/Clock``), and apart from the numbers their bytes never change: the frame ids,
 joint names and ``~/signals`` labels are fixed, so the strings, sequence lengths and alignment
 padding are too. :func:`serialize` keeps one CDR *template* per such shape, made once by the
-rosbags serializer (:data:`gear_rig_sim.ros.messages.TYPESTORE`), and writes a message's numbers
+rosbags serializer (:data:`gear_rig_sim.messages.interface.TYPESTORE`), and writes a message's numbers
 into a copy of it with precompiled :mod:`struct` formats (``~/signals``: the template's prefix
 and the block's bytes). The bytes are rosbags' own, byte for byte (``test_messages.py`` compares
 them on random values); any other type goes through rosbags.
@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from gear_rig_sim.ros.messages import TYPESTORE
+from gear_rig_sim.messages.interface import TYPESTORE
 
 _ENCAPSULATION = b"\x00\x01\x00\x00"  # CDR, little-endian
 _STAMP = struct.Struct("<iI")  # builtin_interfaces/Time: sec, nanosec

@@ -24,18 +24,18 @@ from typing import Any
 
 import numpy as np
 
+from gear_rig_sim.messages import cdr
+from gear_rig_sim.messages import interface as msgs
 from gear_rig_sim.model.channels import INDEX
 from gear_rig_sim.model.events import Event
 from gear_rig_sim.model.params import Parameters, signal_rows
-from gear_rig_sim.ros import cdr
-from gear_rig_sim.ros import messages as msgs
 
 
 @dataclass(frozen=True)
 class Outgoing:
     """One message for one of the rig's topics."""
 
-    key: str  #: the topic's key in :data:`gear_rig_sim.ros.messages.TOPICS`
+    key: str  #: the topic's key in :data:`gear_rig_sim.messages.interface.TOPICS`
     msg: Any  #: a rosbags Jazzy message value
     stamp: int  #: ns, simulation time of the sample it describes (a recording's log time)
 

@@ -92,10 +92,13 @@ class TopicSpec:
 
 
 _RELIABLE_10 = QosProfile(depth=10)
+#: Events ``~/events`` keeps for a late (transient-local) subscriber: a long run's fault history.
+EVENT_HISTORY = 1000
 
 #: The rig's topics by short key. ``~/signals`` keeps a deeper history (1 s of blocks at the
 #: default tick rate) so that a momentarily slow reliable subscriber loses nothing.
-#: ``~/torque_cmd`` is reliable keep-all: a flood of commands is held back by the middleware's
+#: ``~/events`` is transient local, as ROS 2 latches what a late subscriber needs (the fault
+#: history of the run). ``~/torque_cmd`` is reliable keep-all: a flood of commands is held back by the middleware's
 #: flow control instead of being overwritten unseen in the rig's queue. History is no matched
 #: policy, so any reliable publisher matches (a default rclpy one: reliable, keep last 10).
 TOPICS: dict[str, TopicSpec] = {
@@ -140,8 +143,8 @@ TOPICS: dict[str, TopicSpec] = {
         "real-time factor achieved, lag, kernel cost per step, overruns, dropped commands",
     ),
     "events": TopicSpec(
-        "~/events", "diagnostic_msgs/msg/DiagnosticArray", QosProfile(depth=100),
-        "at each event",
+        "~/events", "diagnostic_msgs/msg/DiagnosticArray", QosProfile(depth=EVENT_HISTORY, transient_local=True),
+        "at each event (transient local: a subscriber that joins later gets the run's history)",
         "labelled changes of the rig's physics (a fault set while running, a growth's onset and end): "
         "header.stamp the simulated time it took effect, one status per change with the keys "
         "time, parameter, from, to, cause",
