@@ -255,4 +255,6 @@ def test_ctrl_c_while_the_command_starts_is_one_line(tmp_path: Path, delay: floa
     time.sleep(delay)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130 and err.strip() == "gear-rig-sim: interrupted", err
+    # 130, or death by SIGINT where the interrupt landed in an extension's start-up code (CPython
+    # then re-raises it at exit): a shell reports both as 130
+    assert proc.returncode in (130, -signal.SIGINT) and err.strip() == "gear-rig-sim: interrupted", err

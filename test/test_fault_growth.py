@@ -86,7 +86,7 @@ def test_what_cannot_change_while_running_is_refused_and_growth_needs_a_fault() 
     with pytest.raises(ConfigError, match="fault.growth.*needs a fault"):
         load_params(None, {"fault.growth": "linear"})
     with pytest.raises(ConfigError, match="fault.final_severity.*\\[0, 1\\)"):
-        load_params(None, {"fault.type": "chip", "fault.growth": "step", "fault.final_severity": 1.5})
+        load_params(None, {"fault.type": "chip", "fault.growth": "step", "fault.final_severity": 1.0})
 
 
 @pytest.mark.parametrize("change_at", [0.03, 0.075])  # while the crack grows, and after it has grown

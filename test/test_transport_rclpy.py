@@ -158,7 +158,7 @@ def _run_cli(*args: str, timeout: float = DEADLINE) -> subprocess.CompletedProce
     ("ros_args", "message"),
     [
         (["--bogus"], "unknown ROS arguments ['--bogus']"),
-        (["--params-file", "/nonexistent/params.yaml"], "Couldn't parse params file"),
+        (["--params-file", "/nonexistent/params.yaml"], "does not exist (expected a ROS 2 params file)"),
         (["-p", "pinion.mass:=-1"], "pinion.mass: must be positive"),
         (["-p", "pinion.mas:=1"], "pinion.mas: unknown parameter"),
         (["-p", "pinion.teeth:=twenty"], "pinion.teeth"),
@@ -166,8 +166,6 @@ def _run_cli(*args: str, timeout: float = DEADLINE) -> subprocess.CompletedProce
 )
 @pytest.mark.parametrize("backend", ["rclpy", "dds"])
 def test_ros_args_errors_are_one_line(backend: str, ros_args: list[str], message: str) -> None:
-    if backend == "dds" and "Couldn't parse" in message:
-        message = "does not exist (expected a ROS 2 params file)"
     result = _run_cli("--backend", backend, "--duration", "1", "--ros-args", *ros_args)
     assert result.returncode == 2, result.stderr
     lines = result.stderr.strip().splitlines()
@@ -206,11 +204,11 @@ def test_signals_stop_cleanly(tmp_path: Path, backend: str, when: str, signum: i
         command=[sys.executable, "-m", "gear_rig_sim.cli", "run"],
     )
     if when == "start-up":
-        # the moment the command has installed its handler of the signal (SigCgt in /proc): the
-        # middleware and the kernel are still loading then (a signal before the interpreter
-        # runs any code of ours kills any Python program)
+        # the moment the command has installed its handlers (SigCgt in /proc; SIGTERM's, since
+        # the interpreter catches SIGINT from its own start, before any code of ours runs, and a
+        # SIGINT then kills any Python program): the middleware and the kernel are still loading
         deadline = time.monotonic() + DEADLINE
-        while not _catches(proc.pid, signum) and time.monotonic() < deadline:
+        while not _catches(proc.pid, signal.SIGTERM) and time.monotonic() < deadline:
             time.sleep(0.005)
     else:
         # running: it has logged its first status line (its first /diagnostics, a second in),
