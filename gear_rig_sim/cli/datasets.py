@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from gear_rig_sim.errors import ConfigError
+from gear_rig_sim.errors import ConfigError, GearRigError
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -23,18 +23,19 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def datasets_command(args: argparse.Namespace) -> int:
     """Run the benchmark; print how many faults each indicator separates."""
-    from gear_rig_sim.cli.options import check_creatable
+    from gear_rig_sim.cli.options import check_creatable, check_document, check_name
     from gear_rig_sim.plotting import pyplot
     from gear_rig_sim.progress import ProgressBar
     from gear_rig_sim.reports import datasets as bm
     from gear_rig_sim.reports import datasets_figures
 
-    if args.doc is not None and not args.doc.is_file():
-        raise ConfigError("--doc", f"{args.doc}: no such file")
+    if args.doc is not None:
+        check_document(args.doc, bm.BEGIN, bm.END)
     figures: Path | None = args.figures
     if figures is None and args.doc is not None:
         figures = args.doc.parent / "figures"
     if figures is not None:
+        check_name(figures, "--figures")
         if figures.exists() and not figures.is_dir():
             raise ConfigError("--figures", f"{figures} is a file; the figures go into a folder")
         check_creatable(figures, "--figures")
@@ -42,7 +43,11 @@ def datasets_command(args: argparse.Namespace) -> int:
     bar = ProgressBar("datasets", "runs", enabled=not args.quiet, counts=True)
     result = bm.benchmark(progress=bar)
     if args.doc is not None:
-        bm.update_document(args.doc, result)
+        try:
+            bm.update_document(args.doc, result)
+        except (OSError, ValueError) as exc:  # the file changed since the check before the runs
+            reason = getattr(exc, "strerror", None) or exc
+            raise GearRigError(f"--doc: {args.doc}: its generated block could not be rewritten ({reason})") from None
     faults = sum(1 for case in result.cases if case.reference != case.name)
     for setting, channels in result.cells.items():
         for channel, table in channels.items():

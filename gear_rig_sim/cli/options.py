@@ -6,6 +6,8 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import re
+import stat
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -18,6 +20,13 @@ if TYPE_CHECKING:  # the parsers are built without numpy: --help and a Ctrl-C at
 
 PROG = "gear-rig-sim"
 OUTPUT_SUFFIXES = (".csv", ".npz", ".mcap")
+#: Bytes a file name grows by under the temporary name it is written to first: at most
+#: ``.NAME.XXXXXXXX.part`` (recording.export) and ``.NAME.PID.part`` (recording.recorder).
+PART_NAME_EXTRA = 15
+#: Largest Markdown file a ``--doc`` option rewrites, bytes (it is read whole).
+DOC_MAX_BYTES = 16 * 2**20
+#: The first part of a URL as a path reads it (``memory://x`` is ``memory:/x``).
+URL_SCHEME = re.compile(r"[A-Za-z][A-Za-z0-9+.-]+:")
 
 
 def add_config_options(parser: argparse.ArgumentParser) -> None:
@@ -78,27 +87,37 @@ def check_duration(duration: float, params: Parameters) -> int:
 
 
 def check_output(
-    path: Path, overwrite: bool, option: str = "--out", overwrite_option: str | None = "--overwrite"
+    path: Path,
+    overwrite: bool,
+    option: str = "--out",
+    overwrite_option: str | None = "--overwrite",
+    suffixes: Sequence[str] = OUTPUT_SUFFIXES,
 ) -> None:
-    """Refuse, before any work, an output path of an unknown format, in a missing or read-only
-    folder, that is a folder, or that exists (unless ``overwrite``; ``overwrite_option`` names
-    the option that allows it, ``None`` where none does)."""
-    suffix = path.suffix.lower()
-    if suffix not in OUTPUT_SUFFIXES:
-        raise ConfigError(option, f"{path}: unknown format; use one of {', '.join(OUTPUT_SUFFIXES)}")
+    """Refuse, before any work, an output path that is a URL or too long a name, of a format
+    not in ``suffixes``, in a missing or read-only folder, that is a folder, or that exists
+    (unless ``overwrite``; ``overwrite_option`` names the option that allows it, ``None`` where
+    none does)."""
+    check_name(path, option, spare=PART_NAME_EXTRA)
+    if path.suffix.lower() not in suffixes:
+        formats = suffixes[0] if len(suffixes) == 1 else f"one of {', '.join(suffixes)}"
+        raise ConfigError(option, f"{path}: unknown format; use {formats}")
     check_writable_folder(path, option)
-    if path.is_dir():
+    status = _status(path, option)
+    if status is not None and stat.S_ISDIR(status.st_mode):
         raise ConfigError(option, f"{path} is a folder, not a file name")
-    if path.exists() and not overwrite:
+    if status is not None and not overwrite:
         hint = f"pass {overwrite_option} to replace it" if overwrite_option else "choose another name"
         raise ConfigError(option, f"{path} exists (nothing was overwritten; {hint})")
 
 
 def check_writable_folder(path: Path, option: str) -> None:
-    """Refuse a file name whose folder is missing or not writable."""
+    """Refuse a file name whose folder is missing, a file, or not writable."""
     folder = path.parent
-    if not folder.is_dir():
+    status = _status(folder, option)
+    if status is None:
         raise ConfigError(option, f"{path}: the folder {folder} does not exist")
+    if not stat.S_ISDIR(status.st_mode):
+        raise ConfigError(option, f"{path}: {folder} is a file, not a folder")
     if not os.access(folder, os.W_OK | os.X_OK):
         raise ConfigError(option, f"{path}: the folder {folder} is not writable")
 
@@ -137,11 +156,89 @@ def check_rerun(text: str | None) -> None:
 
 
 def check_creatable(folder: Path, option: str) -> None:
-    """Refuse a folder that cannot be created or written: its nearest existing ancestor (or the
-    folder itself) must be a writable folder."""
-    existing = next((p for p in (folder, *folder.parents) if p.exists()), Path("."))
+    """Refuse a folder that cannot be created or written: a URL or too long a name
+    (:func:`check_name`), or whose nearest existing ancestor (or the folder itself) is not a
+    writable folder."""
+    check_name(folder, option)
+    existing = next((p for p in (folder, *folder.parents) if _status(p, option) is not None), Path("."))
     if not existing.is_dir() or not os.access(existing, os.W_OK | os.X_OK):
         raise ConfigError(option, f"{folder}: cannot write under {existing} (not a writable folder)")
+
+
+def check_name(path: Path, option: str, spare: int = 0) -> None:
+    """Refuse a path no file can have: a URL (``scheme://...``, read as a path it is a folder
+    ``scheme:`` that does not exist), a name longer than the file system takes (``spare`` bytes
+    fewer for the last one: the longer temporary name a file is written under first), or a
+    path longer than the system takes."""
+    first = path.parts[0] if path.parts else ""
+    if URL_SCHEME.fullmatch(first) and not os.path.lexists(first):
+        raise ConfigError(option, f"{first}// URLs are not taken; give a local path")
+    folder = next((p for p in path.parents if os.path.isdir(p)), Path("."))
+    name_max = _pathconf(folder, "PC_NAME_MAX", 255)
+    path_max = _pathconf(folder, "PC_PATH_MAX", 4096)
+    *folders, last = path.parts or ("",)
+    for part in folders:
+        if len(os.fsencode(part)) > name_max:
+            raise ConfigError(option, f"{path}: a folder name in it is {len(os.fsencode(part))} bytes; this file "
+                              f"system takes at most {name_max}")
+    size = len(os.fsencode(last))
+    if size > name_max - spare:
+        room = f" (the file is written under a name {spare} bytes longer first)" if spare else ""
+        raise ConfigError(option, f"{path}: the name is {size} bytes; at most {name_max - spare} fit here{room}")
+    length = len(os.fsencode(path)) + spare
+    if length >= path_max:
+        raise ConfigError(option, f"{path}: the path is {length - spare} bytes; at most {path_max - 1 - spare} fit")
+
+
+def check_document(path: Path, begin: str, end: str, option: str = "--doc") -> None:
+    """Refuse, before any work, a Markdown file whose generated block (from a ``begin`` line to
+    the ``end`` after it, :mod:`gear_rig_sim.reports.generated`) cannot be rewritten: missing,
+    a folder or not a regular file, over :data:`DOC_MAX_BYTES`, not UTF-8, without the block,
+    or read-only."""
+    from gear_rig_sim.reports.generated import block_of
+
+    check_name(path, option)
+    status = _status(path, option)
+    if status is None:
+        raise ConfigError(option, f"{path}: no such file")
+    if stat.S_ISDIR(status.st_mode):
+        raise ConfigError(option, f"{path} is a folder, not a Markdown file")
+    if not stat.S_ISREG(status.st_mode):
+        raise ConfigError(option, f"{path} is not a regular file (a device, a pipe or a socket), not a Markdown file")
+    if status.st_size > DOC_MAX_BYTES:
+        raise ConfigError(option, f"{path} is {status.st_size / 2**20:.0f} MiB; a document is read whole, at most "
+                          f"{DOC_MAX_BYTES / 2**20:.0f} MiB")
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(option, f"{path} is not UTF-8 text (byte {exc.start})") from None
+    except OSError as exc:
+        raise ConfigError(option, f"{path} cannot be read ({exc.strerror or exc})") from None
+    if not block_of(text, begin, end):
+        raise ConfigError(option, f"{path} holds no generated block (a line {begin} and a later {end}); "
+                          "nothing to rewrite")
+    if not os.access(path, os.W_OK):
+        raise ConfigError(option, f"{path} is read-only (its generated block is rewritten in place)")
+
+
+def _status(path: Path, option: str) -> os.stat_result | None:
+    """``path``'s status (links followed), ``None`` where nothing is there; any other failure
+    (no permission to look, a loop of links, a name too long) is refused with its reason."""
+    try:
+        return path.stat()
+    except (FileNotFoundError, NotADirectoryError):
+        return None
+    except OSError as exc:
+        raise ConfigError(option, f"{path}: {exc.strerror or exc}") from None
+
+
+def _pathconf(folder: Path, name: str, default: int) -> int:
+    """A limit of the file system holding ``folder`` (``os.pathconf``), ``default`` where unknown."""
+    try:
+        value = os.pathconf(folder, name)
+    except (OSError, ValueError):
+        return default
+    return value if value > 0 else default
 
 
 def split_ros_args(argv: Sequence[str]) -> tuple[list[str], list[str]]:
@@ -183,13 +280,18 @@ def dispatch(args: argparse.Namespace) -> int:
 
 
 __all__ = [
+    "DOC_MAX_BYTES",
     "OUTPUT_SUFFIXES",
+    "PART_NAME_EXTRA",
     "PROG",
+    "URL_SCHEME",
     "OneLineParser",
     "add_config_options",
     "add_rerun_option",
     "check_creatable",
+    "check_document",
     "check_duration",
+    "check_name",
     "check_output",
     "check_rerun",
     "check_writable_folder",

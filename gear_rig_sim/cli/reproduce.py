@@ -6,8 +6,8 @@ import argparse
 import math
 from pathlib import Path
 
-from gear_rig_sim.cli.options import check_creatable
-from gear_rig_sim.errors import ConfigError
+from gear_rig_sim.cli.options import check_creatable, check_document, check_name
+from gear_rig_sim.errors import ConfigError, GearRigError
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -40,17 +40,23 @@ def reproduce_command(args: argparse.Namespace) -> int:
         except ValueError:
             raise ConfigError("--figures", f"{args.figures!r}: give figure numbers from 5 to 15, e.g. 5,11") from None
     out: Path = args.out
+    check_name(out, "--out")
     if out.exists() and not out.is_dir():
         raise ConfigError("--out", f"{out} is a file; reproduce writes its figures into a folder")
     check_creatable(out, "--out")
-    if args.doc is not None and not args.doc.is_file():
-        raise ConfigError("--doc", f"{args.doc}: no such file")
+    if args.doc is not None:
+        check_document(args.doc, reproduction.BEGIN, reproduction.END)
     show = not args.quiet
     settings = cases.Settings.quick(dt, show) if args.quick else cases.Settings(dt=dt, show_progress=show)
     result = rp.reproduce(settings, args.out, figures)
     reproduction.write_key_numbers(result, args.out)
     if args.doc is not None:
-        reproduction.update_document(args.doc, result)
+        try:
+            reproduction.update_document(args.doc, result)
+        except (OSError, ValueError) as exc:  # the file changed since the check before the runs
+            reason = getattr(exc, "strerror", None) or exc
+            raise GearRigError(f"--doc: {args.doc}: its generated block could not be rewritten ({reason}); the "
+                               f"figures and key numbers are in {args.out}") from None
     for verdict in result.verdicts:
         print(f"conclusion {verdict.number}: {'holds' if verdict.holds else 'does not hold'}: {verdict.evidence}")
     for verdict in result.physical_verdicts:

@@ -46,6 +46,8 @@ if TYPE_CHECKING:
 #: The middleware sides (gear_rig_sim.ros.transport.base.BACKEND_CHOICES, kept here so that
 #: building the parser imports no middleware).
 BACKENDS = ("auto", "rclpy", "dds")
+#: What ``--record`` writes: MCAP alone.
+RECORD_SUFFIXES = (".mcap",)
 
 ROS_ARGS_HELP = (
     "ROS arguments follow --ros-args (up to a lone --), on either backend: --params-file FILE, "
@@ -125,7 +127,8 @@ def run_command(args: argparse.Namespace) -> int:
         if args.duration is not None:
             check_duration(args.duration, params)
         if args.record:
-            check_output(Path(args.record), overwrite=False, option="--record", overwrite_option=None)
+            check_output(Path(args.record), overwrite=False, option="--record", overwrite_option=None,
+                         suffixes=RECORD_SUFFIXES)
         check_rerun(args.rerun)
         configure_logging()
         config = str(args.config) if args.config else None
@@ -291,6 +294,7 @@ def node_main(argv: Sequence[str] | None = None) -> int:
 
 __all__ = [
     "BACKENDS",
+    "RECORD_SUFFIXES",
     "RosLogFormatter",
     "add_parser",
     "add_run_options",

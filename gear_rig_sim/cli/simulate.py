@@ -56,9 +56,9 @@ def simulate(args: argparse.Namespace) -> int:
     samples = check_duration(args.duration, params)
     out: Path = args.out
     mcap = out.suffix.lower() == ".mcap"
+    check_output(out, args.overwrite, overwrite_option=None if mcap else "--overwrite")
     if mcap and args.overwrite and out.exists():
         raise ConfigError("--out", f"{out} exists: MCAP recordings are never overwritten (choose another name)")
-    check_output(out, args.overwrite, overwrite_option=None if mcap else "--overwrite")
     check_rerun(args.rerun)
     if not mcap:
         check_tabular_size(out, samples)

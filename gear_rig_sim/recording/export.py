@@ -31,9 +31,17 @@ def _umask() -> int:
     return mask
 
 
+def _write_failed(path: Path, exc: OSError, existed: bool) -> GearRigError:
+    """The error of a failed write to ``path``'s temporary file: what is under ``path`` now
+    (the file that was there, untouched, or nothing)."""
+    left = "the old file is intact" if existed else "nothing was left under that name"
+    return GearRigError(f"{path}: writing failed ({exc.strerror or exc}); {left}")
+
+
 @contextmanager
 def atomic_path(path: Path) -> Iterator[Path]:
     """A temporary path beside ``path`` that replaces it only if the block succeeds."""
+    existed = os.path.lexists(path)
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
     except OSError as exc:
@@ -45,9 +53,7 @@ def atomic_path(path: Path) -> Iterator[Path]:
         os.chmod(tmp_path, 0o666 & ~_umask())  # mkstemp makes 0600; a new file follows the umask
         os.replace(tmp_path, path)
     except OSError as exc:
-        raise GearRigError(
-            f"{path}: writing failed ({exc.strerror or exc}); nothing was left under that name"
-        ) from None
+        raise _write_failed(path, exc, existed) from None
     finally:
         tmp_path.unlink(missing_ok=True)
 
@@ -60,6 +66,7 @@ class CsvWriter:
     def __init__(self, path: Path, rows: Sequence[int] | None = None) -> None:
         self.path = path
         self._rows = list(rows) if rows is not None else list(range(len(CHANNELS)))
+        self._existed = os.path.lexists(path)
         self._atomic = atomic_path(path)
         self._handle: IO[str] | None = None
 
@@ -75,8 +82,7 @@ class CsvWriter:
         try:
             np.savetxt(self._handle, block.data[self._rows].T, delimiter=",", fmt="%.17g")
         except OSError as exc:
-            raise GearRigError(f"{self.path}: writing failed ({exc.strerror or exc}); nothing was left under "
-                               "that name") from None
+            raise _write_failed(self.path, exc, self._existed) from None
 
     def __exit__(
         self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
