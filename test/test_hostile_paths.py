@@ -8,6 +8,7 @@ from __future__ import annotations
 import errno
 import os
 import shutil
+import stat
 import subprocess
 import time
 from collections.abc import Callable, Iterator
@@ -16,7 +17,9 @@ from pathlib import Path
 import pytest
 from cli_helpers import Done, refused
 
+from gear_rig_sim.errors import GearRigError
 from gear_rig_sim.reports import datasets, reproduction
+from gear_rig_sim.reports.generated import replace_block
 
 #: Longer than any file system's NAME_MAX (255 bytes on Linux).
 LONG = "a" * 300
@@ -203,3 +206,17 @@ def test_a_failed_overwrite_says_the_old_file_is_intact(
     assert out.read_bytes() == b"the old run"
     assert sorted(p.name for p in tmpfs.iterdir()) == ["filler", out.name]  # no .part left
 
+
+
+def test_a_document_rewritten_on_a_full_disk_is_left_as_it_was(tmpfs: Path) -> None:
+    begin, end = reproduction.BEGIN, reproduction.END
+    doc = block_file(tmpfs / "doc.md", begin, end)
+    doc.chmod(0o640)
+    replace_block(doc, begin, end, f"{begin}\nrow\n{end}")
+    assert "row" in doc.read_text(encoding="utf-8") and stat.S_IMODE(doc.stat().st_mode) == 0o640
+    before = doc.read_bytes()
+    fill(tmpfs)
+    with pytest.raises(GearRigError, match="No space left on device.*the old file is intact"):
+        replace_block(doc, begin, end, f"{begin}\n{'x' * 100_000}\n{end}")
+    assert doc.read_bytes() == before
+    assert sorted(p.name for p in tmpfs.iterdir()) == ["doc.md", "filler"]  # no .part left

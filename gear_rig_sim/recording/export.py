@@ -39,8 +39,9 @@ def _write_failed(path: Path, exc: OSError, existed: bool) -> GearRigError:
 
 
 @contextmanager
-def atomic_path(path: Path) -> Iterator[Path]:
-    """A temporary path beside ``path`` that replaces it only if the block succeeds."""
+def atomic_path(path: Path, mode: int | None = None) -> Iterator[Path]:
+    """A temporary path beside ``path`` that replaces it only if the block succeeds, with the
+    permission bits ``mode`` (by default those a new file gets from the umask)."""
     existed = os.path.lexists(path)
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
@@ -50,7 +51,7 @@ def atomic_path(path: Path) -> Iterator[Path]:
     tmp_path = Path(tmp)
     try:
         yield tmp_path
-        os.chmod(tmp_path, 0o666 & ~_umask())  # mkstemp makes 0600; a new file follows the umask
+        os.chmod(tmp_path, 0o666 & ~_umask() if mode is None else mode)  # mkstemp makes 0600
         os.replace(tmp_path, path)
     except OSError as exc:
         raise _write_failed(path, exc, existed) from None
