@@ -124,7 +124,9 @@ def check_writable_folder(path: Path, option: str) -> None:
 
 def check_rerun(text: str | None) -> None:
     """Refuse a ``--rerun`` mode that cannot work before any work: ``spawn`` without a display
-    (and no viewer running), ``serve`` on a port in use, a ``save:`` file that cannot be written."""
+    that answers (and no viewer running), ``serve`` on an address or port that cannot be bound,
+    ``connect`` to a viewer on this machine that is not listening, a ``save:`` file that cannot
+    be written (its folder tried for real: as root, ``os.access`` says yes to anything)."""
     if not text:
         return
     from gear_rig_sim.viewer.modes import (
@@ -132,27 +134,67 @@ def check_rerun(text: str | None) -> None:
         VIEWER_PORT,
         RerunModeError,
         check_serve_ports,
+        check_viewer_listens,
         listening,
         no_display,
         parse_rerun_mode,
+        unreachable_display,
     )
 
     mode = parse_rerun_mode(text)
-    if mode.kind == "spawn" and not listening("127.0.0.1", VIEWER_PORT):
-        reason = no_display()
-        if reason is not None:
-            raise ConfigError("--rerun", f"spawn: {reason}; {HEADLESS_HINT}")
-    if mode.kind == "serve" and mode.target is not None:
-        address, _, port = mode.target.rpartition(":")
-        try:
+    try:
+        if mode.kind == "spawn" and not listening("127.0.0.1", VIEWER_PORT):
+            reason = no_display() or unreachable_display()
+            if reason is not None:
+                raise ConfigError("--rerun", f"spawn: {reason}; {HEADLESS_HINT}")
+        if mode.kind == "serve" and mode.target is not None:
+            address, _, port = mode.target.rpartition(":")
             check_serve_ports(address, int(port))
-        except RerunModeError as exc:
-            raise ConfigError("--rerun", str(exc).removeprefix("--rerun ")) from None
+        if mode.kind == "connect" and mode.target is not None:
+            check_viewer_listens(mode.target)
+    except RerunModeError as exc:
+        raise ConfigError("--rerun", str(exc).removeprefix("--rerun ")) from None
     if mode.kind == "save" and mode.target is not None:
-        target = Path(mode.target)
+        _check_rerun_file(Path(mode.target))
+
+
+def _check_rerun_file(target: Path) -> None:
+    """Refuse a ``save:`` file that is a folder, whose name the file system refuses, whose
+    folder cannot be created or written (tried: the missing folders made and a file created in
+    it, then all removed again), or on a full disk."""
+    import contextlib
+    import tempfile
+
+    from gear_rig_sim.viewer.rrd_file import disk_full
+
+    option = f"save:{target}"
+    folder = target.parent
+    created: list[Path] = []
+    doing = "cannot use that path"
+    try:
         if target.is_dir():
-            raise ConfigError("--rerun", f"{target} is a folder, not a file name")
-        check_creatable(target.parent, "--rerun")
+            raise ConfigError("--rerun", f"{option}: {target} is a folder, not a file name")
+        missing = []
+        for above in (folder, *folder.parents):
+            if above.exists():
+                break
+            missing.append(above)
+        for above in reversed(missing):
+            doing = f"cannot create the folder {above}"
+            above.mkdir()
+            created.append(above)
+        doing = f"cannot write in {folder}"
+        probe, name = tempfile.mkstemp(prefix=".gear-rig-sim.", suffix=".probe", dir=folder)
+        os.close(probe)
+        os.unlink(name)
+        if disk_full(folder):
+            raise ConfigError("--rerun", f"{option}: no space left on the device holding {folder}")
+    except OSError as exc:
+        raise ConfigError("--rerun", f"{option}: {doing} ({exc.strerror or exc})") from None
+    finally:
+        for above in reversed(created):
+            with contextlib.suppress(OSError):
+                above.rmdir()
 
 
 def check_creatable(folder: Path, option: str) -> None:

@@ -1,4 +1,5 @@
 """Live and saved views in Rerun: the sink that streams sample blocks (``sink``), what it logs
-(``scene``), its modes (``modes``), the min/max reduction (``decimation``), reading a recording
-back (``rrd``) and the involute outlines of the gear pair (``gear_profile``). rerun-sdk is
-imported only when a sink, scene or blueprint is made, or a recording read."""
+(``scene``), its modes (``modes``), the min/max reduction (``decimation``), a ``save:`` file
+written under a temporary name (``rrd_file``), reading a recording back (``rrd``) and the
+involute outlines of the gear pair (``gear_profile``). rerun-sdk is imported only when a sink,
+scene or blueprint is made, or a recording read."""

@@ -19,7 +19,6 @@ import math
 import os
 import sys
 import time
-import urllib.parse
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -38,10 +37,13 @@ from gear_rig_sim.viewer.modes import (
     RerunMode,
     RerunModeError,
     WebViewerServer,
+    check_viewer_listens,
     listening,
+    local_endpoint,
     parse_rerun_mode,
     spawn_viewer,
 )
+from gear_rig_sim.viewer.rrd_file import RrdFile
 from gear_rig_sim.viewer.scene import (
     DEFAULT_PLOT_WINDOW,
     SERIES_ROWS,
@@ -121,7 +123,13 @@ class RerunSink:
 
     Rerun's own (Rust) log lines are switched off (``RUST_LOG=off`` unless set). A viewer or
     server streamed to on this machine that goes away mid-run is reported once; the run goes on
-    and nothing more is sent to it.
+    and nothing more is sent to it. One on this machine that does not listen at start is
+    refused then. A ``save:`` file is written under a hidden temporary name and renamed when
+    :meth:`close` has finished it (:class:`~gear_rig_sim.viewer.rrd_file.RrdFile`); a write
+    failure (a full disk, found by a flush at most :data:`PROBE_PERIOD` s of wall time after it
+    happens) removes it, and the next :meth:`write`, :meth:`flush` or :meth:`close` raises
+    :class:`~gear_rig_sim.viewer.rrd_file.RerunSaveError`, once: the sink then takes blocks and
+    does nothing with them, so that the caller stops or finishes its other outputs.
     """
 
     def __init__(
@@ -174,6 +182,10 @@ class RerunSink:
         self._endpoint: tuple[str, int] | None = None  # the viewer or server streamed to, if on this machine
         self._gone = False
         self._last_probe = time.monotonic()
+        self._file: RrdFile | None = None  # save mode: the file being written
+        self._file_failure: str | None = None  # why writing it failed (set by the sender)
+        self._file_failed = False  # that failure has been raised
+        self._last_file_check = time.monotonic()
         self._rec = self._open(recording_id, recording_name, plot_window)
         self.scene = Scene(self._rec, params, self.displacement_scale)
         self.scene.log_static()
@@ -202,12 +214,19 @@ class RerunSink:
         layout = blueprint(self.params, self.displacement_scale, plot_window)
         if kind == "save":
             assert target is not None
-            Path(target).parent.mkdir(parents=True, exist_ok=True)
-            rec.save(target, default_blueprint=layout)
+            self._file = RrdFile(Path(target))
+            self._file.prepare()
+            try:
+                rec.save(self._file.part, default_blueprint=layout)
+            except RuntimeError as exc:  # Rerun encodes the first messages at once: a full disk shows here
+                rec.disconnect()
+                raise self._file.error(self._file.failure(exc) or str(exc)) from None
         else:
             assert url is not None
+            if kind != "serve":
+                check_viewer_listens(url, kind)  # Rerun would wait 5 s for nothing, and again at the end
             rec.connect_grpc(url, default_blueprint=layout)
-            self._endpoint = _local_endpoint(url)
+            self._endpoint = local_endpoint(url)
         if self._server is not None:
             self._report(f"Rerun web viewer: open {self._server.page_url} in a browser")
         rec.send_recording_name(recording_name or f"gear_rig_sim ({self.params.model} model)")
@@ -222,6 +241,8 @@ class RerunSink:
         """
         if self._closed:
             raise GearRigError("the Rerun sink is closed")
+        if self._file_trouble():
+            return
         data = _block_array(block)
         n = data.shape[1]
         if n == 0:
@@ -234,13 +255,15 @@ class RerunSink:
             self._carry = None
             if head.shape[1] < self.bucket:
                 self._carry = head
-                return self._maybe_send()
+                self._maybe_send()
+                return
             self._reduce(head, final=False)
             data = data[:, need:]
         used = self._reduce(data, final=False)
         if used < data.shape[1]:
             self._carry = data[:, used:].copy()
         self._maybe_send()
+        self._file_trouble()
 
     @property
     def page_url(self) -> str | None:
@@ -250,19 +273,27 @@ class RerunSink:
     def flush(self) -> None:
         """Send what has been reduced and wait until Rerun has it (a partial min/max bucket waits
         for its remaining samples)."""
-        if self._closed:
+        if self._closed or self._file_trouble():
             return
         self._send()
         if self._worker is not None:
             with _relayed():
                 self._worker.join()
-        self._rec.flush(timeout_sec=CLOSE_TIMEOUT)
+        if self._file is None:
+            self._rec.flush(timeout_sec=CLOSE_TIMEOUT)
+        else:
+            self._check_file(timeout=CLOSE_TIMEOUT)
+            self._file_trouble()
 
     def close(self) -> None:
-        """Send everything left, including a partial bucket, and finish the recording; safe to call twice."""
+        """Send everything left, including a partial bucket, and finish the recording (a
+        ``save:`` file renamed to its name); safe to call twice."""
         if self._closed:
             return
         self._closed = True
+        if self._file is not None:
+            self._close_file()
+            return
         try:
             with _relayed():
                 try:
@@ -283,6 +314,54 @@ class RerunSink:
                 self._rec.disconnect()
                 if self._server is not None:
                     self._server.stop()
+
+    def _close_file(self) -> None:
+        """:meth:`close` in ``save:`` mode: the file is renamed to its name only if everything
+        was sent and written, else removed (and the failure raised, unless it was already)."""
+        assert self._file is not None
+        try:
+            with _relayed():
+                try:
+                    if self._carry is not None and self._file_failure is None:
+                        self._reduce(self._carry, final=True)
+                        self._carry = None
+                    self._send()
+                finally:
+                    if self._worker is not None:
+                        self._worker.close()
+            if self._file_failure is None:
+                self._check_file(timeout=None)
+        except BaseException:
+            self._rec.disconnect()
+            self._file.discard()
+            raise
+        self._rec.disconnect()  # Rerun writes the footer and closes the file here
+        if self._file_trouble():
+            return
+        self._file.commit()
+
+    def _check_file(self, timeout: float | None) -> None:
+        """Flush Rerun's file writer (``timeout`` s at most; ``None``: until done) and note
+        why it failed, if it did."""
+        assert self._file is not None
+        try:
+            self._rec.flush() if timeout is None else self._rec.flush(timeout_sec=timeout)
+        except RuntimeError as exc:
+            failure = self._file.failure(exc)
+            if failure is not None and self._file_failure is None:
+                self._file_failure = failure
+
+    def _file_trouble(self) -> bool:
+        """Whether writing the ``save:`` file has failed; raises the failure the first time
+        (the file removed), after that only says so."""
+        if self._file_failure is None:
+            return False
+        if self._file_failed:
+            return True
+        self._file_failed = True
+        self._series, self._frames, self._carry = [], [], None
+        assert self._file is not None
+        raise self._file.error(self._file_failure)
 
     def __enter__(self) -> RerunSink:
         return self
@@ -345,7 +424,7 @@ class RerunSink:
         """Hand every waiting series point and frame to the sender as one batch."""
         self._last_send = time.monotonic()
         self._waiting = 0
-        if self._gone:
+        if self._gone or self._file_failure is not None:
             self._series, self._frames = [], []
         if not self._series and not self._frames:
             return
@@ -358,7 +437,10 @@ class RerunSink:
                 self._worker.submit(job)
 
     def _send_batch(self, series: list[Reduced], frames: list[np.ndarray]) -> None:
-        """One batch of ``send_columns``: the series points, then the frames."""
+        """One batch of ``send_columns``: the series points, then the frames; in ``save:``
+        mode, every :data:`PROBE_PERIOD` s, a flush that finds a failed file writer."""
+        if self._file_failure is not None:
+            return
         if series:
             t, values, keep = (
                 (np.concatenate([p[i] for p in series], axis=1) for i in range(3)) if len(series) > 1 else series[0]
@@ -368,14 +450,10 @@ class RerunSink:
             picked = np.concatenate(frames, axis=1) if len(frames) > 1 else frames[0]
             self.scene.send_frames(picked)
             self.frames_out += int(picked.shape[1])
-
-
-def _local_endpoint(url: str) -> tuple[str, int] | None:
-    """(host, port) of a ``rerun+http://host:port/...`` URL on this machine, else ``None``."""
-    parsed = urllib.parse.urlparse(url.replace("rerun+", "", 1))
-    if parsed.hostname in ("127.0.0.1", "localhost") and parsed.port is not None:
-        return parsed.hostname, parsed.port
-    return None
+        now = time.monotonic()
+        if self._file is not None and now - self._last_file_check >= PROBE_PERIOD:
+            self._last_file_check = now
+            self._check_file(timeout=PROBE_PERIOD)
 
 
 __all__ = [
