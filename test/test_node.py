@@ -27,7 +27,7 @@ import numpy as np
 import pytest
 
 from gear_rig_sim.cli.run import build_node_parser as build_parser
-from gear_rig_sim.errors import SimulationError
+from gear_rig_sim.errors import GearRigError, SimulationError
 from gear_rig_sim.messages import interface as m
 from gear_rig_sim.messages.interface import TopicSpec
 from gear_rig_sim.model.channels import INDEX
@@ -335,6 +335,25 @@ def test_duration_gives_exactly_that_many_samples_and_finish_closes_once() -> No
     rig.finish()
     assert sink.closed == 1 and transport.shut == 1
     assert transport.of("/diagnostics")
+
+
+class FailingSink(RecordingSink):
+    """A sink whose file cannot be finished (a disk full at the end)."""
+
+    def close(self) -> None:
+        super().close()
+        raise GearRigError("run.rrd: writing the recording failed (No space left on device)")
+
+
+def test_a_sink_that_cannot_finish_its_file_fails_the_run_after_the_others_closed() -> None:
+    params = load_params(overrides={"initial.state": "steady"})
+    transport = FakeTransport()
+    transport.spin = lambda: None  # type: ignore[method-assign]  # stopped at once
+    failing, other = FailingSink(), RecordingSink()
+    rig = Rig(params, transport, [failing, other])
+    with pytest.raises(GearRigError, match="No space left on device"):
+        rig.run()
+    assert failing.closed == 1 and other.closed == 1 and transport.shut == 1
 
 
 def test_parser_has_the_run_options() -> None:

@@ -126,6 +126,8 @@ class ManagedRig:
         rig.close()
         self.stats = rig.stats
         self.failure = self.failure or rig.failure
+        if rig.sink_failure is not None:  # a later configuration records anew: say it, go on
+            self._log.error(str(rig.sink_failure))
         self.transport.destroy_endpoints()
 
     def _shutdown(self) -> None:

@@ -60,7 +60,7 @@ import math
 import threading
 import time
 from collections.abc import Callable, Sequence
-from typing import Any, Protocol, cast, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -85,18 +85,10 @@ from gear_rig_sim.ros.diagnostics import (
     status_line,
 )
 from gear_rig_sim.ros.pacing import Pacer
-from gear_rig_sim.ros.transport.base import Logger, Publisher, Transport
+from gear_rig_sim.ros.transport.base import Publisher, Transport
 
 #: Shortest wall-clock interval between two DEBUG lines about the ticks, s.
 TICK_DEBUG_PERIOD = 1.0
-
-
-class _NodeLogger(Logger, Protocol):
-    """The node's logger with ERROR and DEBUG levels (rclpy's and Python's loggers both have them)."""
-
-    def error(self, msg: str) -> Any: ...
-
-    def debug(self, msg: str) -> Any: ...
 
 
 class Sink(Protocol):
@@ -155,7 +147,7 @@ class Rig:
     ) -> None:
         self.params = params
         self.transport = transport
-        self._log = cast(_NodeLogger, transport.logger)
+        self._log = transport.logger
         self.sim = simulator if simulator is not None else Simulator(params)
         cached = kernels_cached()
         if not cached:
@@ -182,6 +174,8 @@ class Rig:
         self._paused = paused  # a managed node's inactive state: no ticks until start() again
         self._finished = False
         self.failure: SimulationError | None = None  #: why the simulation stopped, if it failed
+        #: why a sink could not finish its file (a full disk at the end), raised by :meth:`run`
+        self.sink_failure: GearRigError | None = None
         self._last_status = -math.inf
         self._last_tick_debug = -math.inf
         self._newest: np.ndarray | None = None  # the newest published sample (a column of the block)
@@ -248,6 +242,8 @@ class Rig:
         Raises:
             SimulationError: the model failed in a tick (the rig has stopped and closed its
                 sinks; ``/diagnostics`` said so at ERROR level).
+            GearRigError: a sink could not finish its file when it was closed (the others
+                were closed all the same).
         """
         self.start(duration)
         self.transport.create_timer(self.pacer.tick_period, self.tick)
@@ -260,6 +256,8 @@ class Rig:
             self.finish()
         if self.failure is not None:
             raise self.failure
+        if self.sink_failure is not None:
+            raise self.sink_failure
         return self.stats
 
     def start_line(self, state: str = "running") -> str:
@@ -481,6 +479,8 @@ class Rig:
             for sink in self._sinks:
                 try:
                     sink.close()
+                except GearRigError as exc:  # the sink said what it kept: run() raises the first
+                    self.sink_failure = self.sink_failure or exc
                 except Exception as exc:  # noqa: BLE001 - one failing sink must not keep the others open
                     self._log.warning(f"closing {type(sink).__name__} failed: {exc}")
             # said while the node exists, so that /rosout carries it too; the transport's

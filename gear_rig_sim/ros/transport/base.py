@@ -57,11 +57,15 @@ class Timer(Protocol):
 
 
 class Logger(Protocol):
-    """The part of a logger the rig uses."""
+    """The part of a logger the rig uses (rclpy's and Python's loggers both have it)."""
+
+    def debug(self, msg: str) -> Any: ...
 
     def info(self, msg: str) -> Any: ...
 
     def warning(self, msg: str) -> Any: ...
+
+    def error(self, msg: str) -> Any: ...
 
 
 class Transport(Protocol):
