@@ -32,6 +32,7 @@ from gear_rig_sim.messages import interface as m
 from gear_rig_sim.messages.interface import TopicSpec
 from gear_rig_sim.model.channels import INDEX
 from gear_rig_sim.model.params import Parameters
+from gear_rig_sim.ros.diagnostics import DIAGNOSTICS_PERIOD
 from gear_rig_sim.ros.pacing import MAX_CATCHUP_TICKS
 from gear_rig_sim.ros.params_file import load_params
 from gear_rig_sim.ros.rig import Rig
@@ -307,6 +308,10 @@ def test_status_line_names_the_state(caplog: pytest.LogCaptureFixture) -> None:
     transport.time += 0.02
     rig.tick()
     with caplog.at_level(logging.INFO, logger="fake_rig"):
+        rig.publish_diagnostics()  # 20 ms after the start: no status line yet
+        assert not [r for r in caplog.records if "real-time factor" in r.getMessage()]
+        transport.time += DIAGNOSTICS_PERIOD
+        rig.tick()
         rig.publish_diagnostics()
     line = caplog.records[-1].getMessage()
     for part in ("t = ", "real-time factor", "lag", "pressure angle", "rad (", "contact ratio", "pinion speed"):

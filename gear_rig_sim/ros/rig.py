@@ -223,6 +223,9 @@ class Rig:
         now = self.transport.now()
         self.pacer.anchor(now, self.sim.sample_index)
         self._window.restart(Snapshot.take(now, self.sim.sample_index, self.stats))
+        # the first status line about a diagnostics period after each start (a managed node's
+        # activation falls anywhere in the diagnostics timer's period)
+        self._last_status = now - STATUS_PERIOD + DIAGNOSTICS_PERIOD
         self._paused = False
         self._running = True
 
