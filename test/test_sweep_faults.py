@@ -433,8 +433,8 @@ def test_the_watchdog_alone_ends_a_worker_whose_parent_died(tmp_path: Path) -> N
 
 
 @pytest.fixture
-def s3(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Iterator[dict[str, str]]:
-    """A moto S3 server on 127.0.0.1 with dummy credentials; yields the storage options."""
+def moto(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Iterator[Any]:
+    """A moto S3 server on 127.0.0.1 with dummy credentials (a ThreadedMotoServer, started)."""
     server_module = pytest.importorskip("moto.server")
     pytest.importorskip("s3fs")
     for name in list(os.environ):
@@ -451,11 +451,18 @@ def s3(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Iterator[dict[str, st
     server = server_module.ThreadedMotoServer(ip_address="127.0.0.1", port=0, verbose=False)
     server.start()
     try:
-        host, port = server.get_host_and_port()
-        assert host == "127.0.0.1"
-        yield {"endpoint_url": f"http://127.0.0.1:{port}"}
+        yield server
     finally:
-        server.stop()
+        with contextlib.suppress(Exception):  # a test may have stopped it
+            server.stop()
+
+
+@pytest.fixture
+def s3(moto: Any) -> dict[str, str]:
+    """The storage options of the :func:`moto` server."""
+    host, port = moto.get_host_and_port()
+    assert host == "127.0.0.1"
+    return {"endpoint_url": f"http://127.0.0.1:{port}"}
 
 
 @pytest.mark.integration
@@ -466,6 +473,8 @@ def test_a_sweep_to_s3_equals_the_same_sweep_to_a_folder(
 
     scenario, local, expected = finished
     url = "s3://gear-rig-sim-test/runs"
+    fs = s3fs.S3FileSystem(**s3)
+    fs.mkdir("gear-rig-sim-test")  # a sweep never creates buckets
     result = run_sweep(scenario, url, workers=1, storage_options=s3, progress=None)
     assert result.ok and result.out_dir == url
 
@@ -473,7 +482,6 @@ def test_a_sweep_to_s3_equals_the_same_sweep_to_a_folder(
         return [{k: v for k, v in row.items() if k != "wall_time"} for row in rows]
 
     assert timeless(read_manifest(Location.of(url, s3))) == timeless(expected)
-    fs = s3fs.S3FileSystem(**s3)
     names = sorted(p.rsplit("/", 1)[-1] for p in fs.ls("gear-rig-sim-test/runs", refresh=True))
     assert names == ["a.mcap", "b.mcap", "c.mcap", "manifest.csv", "manifest.json"]  # no partials, no lock
     for name in ("a.mcap", "b.mcap", "c.mcap"):

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
+from gear_rig_sim.cli.options import PROG
 from gear_rig_sim.errors import ConfigError
 
 
@@ -28,17 +30,22 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def sweep_command(args: argparse.Namespace) -> int:
-    """Run (or resume) the sweep; exit 1 if a run failed."""
+    """Run (or resume) the sweep; exit 1 if a run failed or the output failed while runs went
+    (one line; what it holds is kept)."""
     if args.workers is not None and args.workers < 1:
         raise ConfigError("--workers", f"must be at least 1 (got {args.workers})")
-    from gear_rig_sim.sweeps.storage import parse_storage_options
+    from gear_rig_sim.sweeps.storage import OutputError, parse_storage_options
     from gear_rig_sim.sweeps.sweep import run_sweep
 
     options = parse_storage_options(args.storage_options)
-    result = run_sweep(
-        args.scenario, args.out, workers=args.workers, executor=args.executor, scheduler=args.scheduler,
-        storage_options=options,
-    )
+    try:
+        result = run_sweep(
+            args.scenario, args.out, workers=args.workers, executor=args.executor, scheduler=args.scheduler,
+            storage_options=options, progress=sys.stderr,
+        )
+    except OutputError as exc:
+        print(f"{PROG}: sweep stopped: {exc}", file=sys.stderr)
+        return 1
     return 0 if result.ok else 1
 
 

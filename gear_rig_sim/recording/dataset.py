@@ -27,6 +27,7 @@ the reader is a DatasetError naming the file, in one line.
 from __future__ import annotations
 
 import math
+import stat
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -201,7 +202,12 @@ def _check_file(path: Path, allow_truncated: bool) -> bool:
     """Whether the file ends with the MCAP magic (raises if it is no MCAP file at all, or
     lacks the closing magic and ``allow_truncated`` is false)."""
     try:
-        size = path.stat().st_size
+        info = path.stat()
+        if not stat.S_ISREG(info.st_mode):  # a FIFO would block the read until a writer came
+            mode = info.st_mode
+            kind = "a folder" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode) else "a device or socket"
+            raise DatasetError(f"{path}: not a regular file ({kind})")
+        size = info.st_size
         with path.open("rb") as f:
             head = f.read(len(MAGIC))
             f.seek(max(0, size - len(MAGIC)))
@@ -209,7 +215,7 @@ def _check_file(path: Path, allow_truncated: bool) -> bool:
     except FileNotFoundError:
         raise DatasetError(f"{path}: no such file") from None
     except OSError as exc:
-        raise DatasetError(f"{path}: cannot read ({exc.strerror})") from None
+        raise DatasetError(f"{path}: cannot read ({exc.strerror or exc_line(exc)})") from None
     if head != MAGIC:
         raise DatasetError(f"{path}: not an MCAP file (no MCAP magic at the start)")
     complete = size >= 2 * len(MAGIC) and tail == MAGIC

@@ -429,7 +429,11 @@ class McapFileReader:
             raise _Damage("an index points outside the data section")
         opcode, length, data_crc = _DATA_END.unpack(self._read(data_end, _DATA_END.size))
         if opcode != Opcode.DATA_END or length != _DATA_END.size - _RECORD.size:
-            raise _Damage("no data end record before the summary")
+            if not stored:
+                raise _Damage("no data end record before the summary")
+            # The summary's own CRC vouches for it and its index: only the data section's CRC is lost.
+            self._problem(data_end, "damaged data end record (the data section's CRC cannot be checked)")
+            data_crc = 0
         self._signed = self._signed or data_crc != 0
         by_offset = {c.chunk_start_offset: c for c in chunks}
         for channel in channels.values():

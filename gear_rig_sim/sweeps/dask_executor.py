@@ -1,7 +1,12 @@
 """The ``dask`` executor: one dask.distributed task per run.
 
 The client connects to the scheduler at ``scheduler`` (``tcp://host:8786``), or starts a
-``LocalCluster`` bound to 127.0.0.1 (no dashboard, one thread per worker process). Every run is
+``LocalCluster`` bound to 127.0.0.1 (no dashboard, one thread per worker process). An existing
+scheduler is checked before the sweep touches its output (:func:`check_scheduler`): the address
+must parse, something must accept a TCP connection there (dask itself would retry a refused one
+until its timeout), and the peer must answer as a Dask scheduler within dask's
+``distributed.comm.timeouts.connect`` (connection, handshake and reply together; a peer that
+accepts and never answers is refused when it runs out). Every run is
 one task, :func:`gear_rig_sim.sweeps.runs.run_at`; the task writes its MCAP file itself (so the output
 location must be reachable from the workers: a shared folder or an fsspec URL) and returns
 only its manifest row, which the client writes (the manifest has one writer).
@@ -22,15 +27,23 @@ from __future__ import annotations
 
 import asyncio
 import logging
+import socket
 import uuid
 from collections.abc import Iterator, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from types import TracebackType
 from typing import Any
 
 import dask
+from dask.utils import parse_timedelta
 from distributed import Client, Future, LocalCluster, as_completed
+from distributed.comm import connect
+from distributed.comm.addressing import parse_address, parse_host_port
+from distributed.comm.registry import get_backend
+from distributed.core import send_recv
 from distributed.diagnostics.plugin import WorkerPlugin
 from distributed.scheduler import KilledWorker
+from distributed.security import Security
 
 from gear_rig_sim.errors import ConfigError
 from gear_rig_sim.sweeps.runs import FAILED, Row, RunSpec, manifest_row, run_at, warm_up
@@ -42,6 +55,75 @@ LOOPBACK: dict[str, Any] = {"host": "127.0.0.1", "scheduler_port": 0, "dashboard
 
 #: Name of the warm-up plugin on the workers.
 WARM_UP_PLUGIN = "gear_rig_sim-warm-up"
+
+
+def connect_timeout() -> float:
+    """How long the client waits for a scheduler, s: dask's ``distributed.comm.timeouts.connect``."""
+    return float(parse_timedelta(dask.config.get("distributed.comm.timeouts.connect"), default="seconds"))
+
+
+def _endpoint(address: str) -> tuple[str, int] | None:
+    """(host, port) of a TCP address (``tcp://``, ``tls://``, or none), None for the other
+    schemes; refuses an address dask cannot connect to: an unknown scheme, a missing or bad port."""
+    try:
+        scheme, location = parse_address(address)
+        get_backend(scheme)
+        if scheme not in ("tcp", "tls"):
+            return None
+        host, port = parse_host_port(location)
+        if not 0 < port < 65536:
+            raise ValueError(f"port {port} is not between 1 and 65535")
+    except ValueError as exc:
+        raise ConfigError(
+            "--scheduler", f"{address!r} is not a scheduler address ({exc}); e.g. tcp://10.0.0.5:8786"
+        ) from None
+    return host, port
+
+
+async def _identity(address: str, timeout: float) -> object:
+    """The peer's answer to ``identity``; connection, handshake and reply within ``timeout`` s."""
+
+    async def ask() -> object:
+        comm = await connect(address, timeout=timeout, **Security().get_connection_args("client"))
+        try:
+            return await send_recv(comm, op="identity")
+        finally:
+            comm.abort()
+
+    return await asyncio.wait_for(ask(), timeout)
+
+
+def check_scheduler(address: str, timeout: float | None = None) -> None:
+    """Refuse, before any work, a scheduler address that does not parse, or whose peer does not
+    answer as a Dask scheduler within ``timeout`` s (default: :func:`connect_timeout`).
+
+    Raises:
+        ConfigError: one line naming the address and what went wrong.
+    """
+    endpoint = _endpoint(address)
+    seconds = connect_timeout() if timeout is None else timeout
+    if endpoint is not None:  # dask retries a refused connection until its timeout: tell that case apart
+        try:
+            socket.create_connection(endpoint, timeout=seconds).close()
+        except OSError as exc:
+            raise ConfigError("--scheduler", f"cannot connect to {address} ({exc.strerror or exc})") from None
+    try:
+        with ThreadPoolExecutor(1) as pool:  # an event loop of its own, whatever this thread runs
+            answer = pool.submit(asyncio.run, _identity(address, seconds)).result()
+    except TimeoutError:  # before OSError: a timeout is one
+        raise ConfigError(
+            "--scheduler", f"{address} accepted the connection but did not answer as a Dask scheduler within "
+            f"{seconds:g} s (distributed.comm.timeouts.connect); is it one?"
+        ) from None
+    except OSError as exc:
+        raise ConfigError("--scheduler", f"cannot connect to {address} ({exc})") from None
+    except Exception as exc:  # noqa: BLE001 - a peer speaking another protocol fails in many ways
+        raise ConfigError(
+            "--scheduler", f"{address} is not a Dask scheduler (its answer: {type(exc).__name__}: {exc})"
+        ) from None
+    kind = answer.get("type") if isinstance(answer, dict) else None
+    if kind != "Scheduler":
+        raise ConfigError("--scheduler", f"{address} is not a Dask scheduler (it says it is {kind or 'unknown'})")
 
 
 class WarmUp(WorkerPlugin):
@@ -92,7 +174,7 @@ class DaskExecutor:
     def __enter__(self) -> DaskExecutor:
         try:
             if self.scheduler:
-                self.client = Client(self.scheduler, timeout="20s")
+                self.client = Client(self.scheduler, timeout=connect_timeout())
             else:
                 with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
                     self.cluster = LocalCluster(
@@ -165,4 +247,4 @@ class DaskExecutor:
             yield row
 
 
-__all__ = ["LOOPBACK", "WARM_UP_PLUGIN", "DaskExecutor", "WarmUp"]
+__all__ = ["LOOPBACK", "WARM_UP_PLUGIN", "DaskExecutor", "WarmUp", "check_scheduler", "connect_timeout"]

@@ -33,7 +33,7 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
-from types import TracebackType
+from types import ModuleType, TracebackType
 from typing import Protocol, runtime_checkable
 
 from gear_rig_sim.errors import ConfigError
@@ -180,14 +180,17 @@ class LocalExecutor:
                     yield manifest_row(spec, FAILED, f"its worker process died {attempt + 1} times")
 
 
-def _dask(workers: int, scheduler: str | None, retries: int) -> Executor:
+def _dask_module() -> ModuleType:
     try:  # by name, as the transports are: the dask module builds on this one
-        DaskExecutor = importlib.import_module("gear_rig_sim.sweeps.dask_executor").DaskExecutor
+        return importlib.import_module("gear_rig_sim.sweeps.dask_executor")
     except ImportError as exc:
         raise ConfigError(
             "--executor dask", f"needs dask.distributed ({exc}); install it with pip install 'gear_rig_sim[dask]'"
         ) from None
-    made: Executor = DaskExecutor(scheduler=scheduler, workers=workers, retries=retries)
+
+
+def _dask(workers: int, scheduler: str | None, retries: int) -> Executor:
+    made: Executor = _dask_module().DaskExecutor(scheduler=scheduler, workers=workers, retries=retries)
     return made
 
 
@@ -199,7 +202,15 @@ EXECUTORS: dict[str, Callable[[int, str | None, int], Executor]] = {
 
 
 def check_executor(executor: str | Executor, scheduler: str | None = None, retries: int = 2) -> None:
-    """Check an executor choice without starting anything (see :func:`make_executor`)."""
+    """Check an executor choice without starting anything (see :func:`make_executor`); an
+    existing scheduler must answer (:func:`gear_rig_sim.sweeps.dask_executor.check_scheduler`)."""
+    _check_choice(executor, scheduler, retries)
+    if executor == "dask" and scheduler:
+        _dask_module().check_scheduler(scheduler)
+
+
+def _check_choice(executor: str | Executor, scheduler: str | None, retries: int) -> None:
+    """The checks of :func:`check_executor` that reach nothing."""
     if not isinstance(executor, str):
         return
     if executor not in EXECUTORS:
@@ -230,7 +241,7 @@ def make_executor(
     """
     if not isinstance(executor, str):
         return executor
-    check_executor(executor, scheduler, retries)
+    _check_choice(executor, scheduler, retries)
     return EXECUTORS[executor](workers, scheduler, retries)
 
 

@@ -12,7 +12,9 @@ The lock file holds the owner's pid, host and start time (JSON).
   is taken over, with a note. A lock file of another host is never taken over.
 - An fsspec URL (object stores have no atomic create-if-absent through fsspec): the lock file
   is written if absent and read back; a stale one (its host is this one and its pid is not
-  running) is taken over. Two sweeps started within the same instant may both pass.
+  running) is taken over. One of another host, or one that cannot be read (not the JSON of a
+  lock, access denied), is refused with the hint to remove it if no sweep runs there any more.
+  Two sweeps started within the same instant may both pass.
 
 A refusal is a :class:`~gear_rig_sim.errors.ConfigError` naming the output and the holder.
 """
@@ -247,9 +249,8 @@ class OutputLock:
         if text is not None or self.location.exists(LOCK_NAME):
             holder = _holder(text)
             stale = self._stale(holder, unheld=None)
-            if stale is None:
-                hint = f"if no sweep runs there any more, remove {self.where}" if holder is not None else ""
-                raise self._refuse(holder, hint)
+            if stale is None:  # another host's, or unreadable: only a person can tell it is stale
+                raise self._refuse(holder, f"if no sweep runs there any more, remove {self.where}")
             self.notes.append(f"took over the stale lock {self.where} ({stale})")
         self.location.write_text(LOCK_NAME, self._text())
         now = _holder(self.location.read_text(LOCK_NAME))

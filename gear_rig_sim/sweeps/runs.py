@@ -21,6 +21,7 @@ from gear_rig_sim.sweeps.storage import Location
 #: Manifest columns, in order.
 COLUMNS = (
     "name", "file", "status", "message", "labels", "overrides", "duration", "samples", "wall_time", "key",
+    "scenario",
 )
 DONE, FAILED, PENDING, INTERRUPTED = "done", "failed", "pending", "interrupted"
 
@@ -37,6 +38,7 @@ class RunSpec:
     labels: dict[str, str]
     duration: float  #: simulated time, s
     base: str | None  #: the base parameter file, or None for the defaults
+    scenario: str = ""  #: the name of the scenario it belongs to (one per output folder)
 
     @property
     def key(self) -> str:
@@ -63,6 +65,7 @@ def manifest_row(spec: RunSpec, status: str, message: str = "", samples: int = 0
         "samples": samples,
         "wall_time": round(wall, 3),
         "key": spec.key,
+        "scenario": spec.scenario,
     }
 
 

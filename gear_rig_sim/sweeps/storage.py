@@ -21,7 +21,9 @@ inside the sweep's own process can share it.
 
 from __future__ import annotations
 
+import contextlib
 import os
+import stat
 import uuid
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
@@ -30,13 +32,17 @@ from typing import Any
 
 import yaml
 
-from gear_rig_sim.errors import ConfigError
+from gear_rig_sim.errors import ConfigError, GearRigError
 
 #: What a writer leaves while a file is incomplete (the recorder's and :meth:`Location.publish`'s).
 PARTIAL_GLOB = ".*.mcap.*.part"
 
 #: URL schemes whose files live inside one process: worker processes cannot share them.
 PROCESS_LOCAL_SCHEMES = frozenset({"memory"})
+
+
+class OutputError(GearRigError):
+    """The output location failed while a sweep was running (what it holds so far is kept)."""
 
 
 def is_url(target: str | Path) -> bool:
@@ -71,6 +77,17 @@ def parse_storage_options(items: Iterable[str]) -> dict[str, Any]:
             node = child
         node[parts[-1].strip()] = value
     return options
+
+
+def kind_of(mode: int) -> str:
+    """A file mode as a word: ``file`` (regular), ``folder``, ``FIFO``, ``socket`` or ``device``."""
+    if stat.S_ISREG(mode):
+        return "file"
+    if stat.S_ISDIR(mode):
+        return "folder"
+    if stat.S_ISFIFO(mode):
+        return "FIFO"
+    return "socket" if stat.S_ISSOCK(mode) else "device"
 
 
 @dataclass(frozen=True)
@@ -128,9 +145,23 @@ class Location:
         return f"{self.target.rstrip('/')}/{name}" if self.is_url else str(self.folder / name)
 
     def prepare(self) -> None:
-        """Create the folder if needed."""
+        """Create the folder if needed; an object store's bucket must exist already.
+
+        Raises:
+            ConfigError: the URL's bucket (container) does not exist (a sweep never creates one).
+        """
         if self.is_url:
             fs, root = self._fs()
+            split = getattr(fs, "split_path", None)  # object stores: s3fs, gcsfs, adlfs
+            bucket = str(split(root)[0]) if split is not None else ""
+            if bucket:
+                try:
+                    fs.info(bucket)  # not exists(): it says False for any failure (credentials, options)
+                except FileNotFoundError:
+                    raise ConfigError(
+                        "--out", f"{self.target}: the bucket {bucket!r} does not exist (create it first; "
+                        "a sweep never creates buckets)",
+                    ) from None
             fs.makedirs(root, exist_ok=True)
         else:
             self.folder.mkdir(parents=True, exist_ok=True)
@@ -141,6 +172,41 @@ class Location:
             fs, root = self._fs()
             return bool(fs.exists(f"{root}/{name}"))
         return (self.folder / name).exists()
+
+    def kind(self, name: str) -> str | None:
+        """What ``name`` is (see :func:`kind_of`), or None if it is not there."""
+        folder = self.local_folder
+        if folder is None:
+            fs, root = self._fs()
+            path = f"{root}/{name}"
+            return "file" if fs.isfile(path) else "folder" if fs.isdir(path) else None
+        try:
+            return kind_of((folder / name).stat().st_mode)
+        except FileNotFoundError:
+            return None
+
+    def entries(self) -> dict[str, str]:
+        """Name → :meth:`kind` of everything directly in the location (one listing)."""
+        folder = self.local_folder
+        if folder is None:
+            fs, root = self._fs()
+            try:
+                listed = fs.ls(root, detail=True)
+            except FileNotFoundError:
+                return {}
+            return {
+                str(e["name"]).rstrip("/").rsplit("/", 1)[-1]: "folder" if e.get("type") == "directory" else "file"
+                for e in listed
+            }
+        found: dict[str, str] = {}
+        try:
+            with os.scandir(folder) as listing:
+                for entry in listing:
+                    with contextlib.suppress(FileNotFoundError):  # a dangling link is nothing there
+                        found[entry.name] = kind_of(entry.stat().st_mode)
+        except FileNotFoundError:
+            pass
+        return found
 
     def remove(self, name: str) -> None:
         """Remove ``name`` (no error if it is not there)."""
@@ -206,4 +272,6 @@ class Location:
             raise
 
 
-__all__ = ["PARTIAL_GLOB", "PROCESS_LOCAL_SCHEMES", "Location", "is_url", "parse_storage_options"]
+__all__ = [
+    "PARTIAL_GLOB", "PROCESS_LOCAL_SCHEMES", "Location", "OutputError", "is_url", "kind_of", "parse_storage_options",
+]

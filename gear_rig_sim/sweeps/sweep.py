@@ -19,21 +19,28 @@ to every run, and the runs: a list (each with a name, labels and overrides) and/
 
 Everything is checked before a run starts (:func:`load_scenario`): the scenario file and the
 base parameter file must be small UTF-8 YAML files of bounded nesting, the base file must be a
-parameter file with known names; a problem is one :class:`~gear_rig_sim.errors.ConfigError`
-naming the file. Grid runs are named ``<run>_<key>-<value>``: signs and dots kept, other
-characters as ``_``, and values that would still spell alike told apart by a digest, so names
-stay file-safe and unique (also ignoring case).
+parameter file with known names, the duration a number of seconds up to
+:data:`~gear_rig_sim.model.sections.TIME_LIMIT`, ``runs`` (if given) a non-empty list; a problem
+is one :class:`~gear_rig_sim.errors.ConfigError` naming the file. Grid runs are named
+``<run>_<key>-<value>``: signs and dots kept, other characters as ``_``, and values that would
+still spell alike told apart by a digest, so names stay file-safe and unique (also ignoring case).
 
 :func:`run_sweep` records each run to ``DIR/<name>.mcap`` (see :mod:`gear_rig_sim.recording.recorder`)
 in worker processes (one per core by default) and keeps ``DIR/manifest.json`` and
-``DIR/manifest.csv`` (one row per run: file, labels, overrides, duration, status, message,
-samples, wall time), rewritten atomically after every run. A run is written under a temporary
-name and renamed when complete, so a final name always holds a complete file. A sweep holds a
+``DIR/manifest.csv`` (:mod:`gear_rig_sim.sweeps.manifest`; one row per run: file, labels,
+overrides, duration, status, message, samples, wall time, key, scenario), rewritten atomically
+after every run. A run is written under a temporary name and renamed when complete, so a final
+name always holds a complete file. A sweep holds a
 lock on its output (:mod:`gear_rig_sim.sweeps.lock`) from before it touches a file, so a second
-sweep there is refused. Restarting a sweep removes stale temporary files and skips the runs whose
-file exists (and whose spec is unchanged) once the file is verified: it must read back as a
-complete recording with the manifest's sample count; a damaged file runs again, with a note.
-A run whose overrides are invalid fails alone, with the reason in the manifest.
+sweep there is refused, and an output holds one scenario (a manifest of another is refused, as
+is one that does not read as a manifest: it is never replaced). Restarting a sweep checks every
+run's file before it changes anything (a folder or FIFO where a run's file should be is refused),
+then removes stale temporary files and skips the runs whose file exists (and whose spec is
+unchanged) once the file is verified: it must read back as a complete recording of that run's
+own parameters and labels, with the manifest's sample count (:mod:`gear_rig_sim.sweeps.resume`);
+any other file runs again, with a note. A run whose overrides are invalid fails alone, with the
+reason in the manifest. When the output fails while runs are going (an object store gone), the
+sweep stops with :class:`~gear_rig_sim.sweeps.storage.OutputError`; what it holds stays.
 
 Where the runs execute is an executor (:mod:`gear_rig_sim.sweeps.executors`): ``local`` (the process
 pool above, the default) or ``dask`` (one task per run on a dask.distributed cluster,
@@ -43,33 +50,28 @@ pool above, the default) or ``dask`` (one task per run on a dask.distributed clu
 
 from __future__ import annotations
 
-import contextlib
-import csv
 import hashlib
-import io
 import itertools
 import json
 import math
 import os
 import re
 import sys
-import tempfile
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
-from gear_rig_sim.errors import ConfigError, DatasetError
+from gear_rig_sim.errors import ConfigError
 from gear_rig_sim.interrupts import interrupt, stop_on_signals
 from gear_rig_sim.progress import ProgressBar
 from gear_rig_sim.sweeps.executors import Executor, check_executor, make_executor, shares_process
 from gear_rig_sim.sweeps.lock import OutputLock
-from gear_rig_sim.sweeps.runs import COLUMNS, DONE, FAILED, INTERRUPTED, PENDING, Row, RunSpec, manifest_row
-from gear_rig_sim.sweeps.storage import PROCESS_LOCAL_SCHEMES, Location
+from gear_rig_sim.sweeps.manifest import MANIFEST_CSV, MANIFEST_JSON, previous_rows, read_manifest, write_manifest
+from gear_rig_sim.sweeps.resume import Plan, plan_resume
+from gear_rig_sim.sweeps.runs import DONE, FAILED, INTERRUPTED, PENDING, Row, RunSpec
+from gear_rig_sim.sweeps.storage import PROCESS_LOCAL_SCHEMES, Location, OutputError
 from gear_rig_sim.yaml12 import MAX_YAML_DEPTH, MAX_YAML_NODES, load_yaml, read_text
-
-MANIFEST_JSON = "manifest.json"
-MANIFEST_CSV = "manifest.csv"
 
 #: Deepest nesting of a scenario or base parameter file (the parameter files' bound).
 MAX_DEPTH = MAX_YAML_DEPTH
@@ -198,6 +200,25 @@ def _slugs(values: list[Any]) -> list[str]:
     ]
 
 
+def _duration(value: Any, key: str) -> float:
+    """A scenario's simulated time per run, s: a positive number up to
+    :data:`~gear_rig_sim.model.sections.TIME_LIMIT` (the bound of ``--duration``)."""
+    from gear_rig_sim.model.sections import TIME_LIMIT
+
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        quoted = " (write it without quotes)" if isinstance(value, str) else ""
+        raise ConfigError(key, f"must be a number of seconds (got {value!r}){quoted}")
+    try:
+        duration = float(value)
+    except OverflowError:  # an integer beyond any float
+        duration = math.inf
+    if not (math.isfinite(duration) and duration > 0.0):
+        raise ConfigError(key, f"must be a positive, finite number of seconds (got {duration})")
+    if duration > TIME_LIMIT:
+        raise ConfigError(key, f"{duration:g} s is more than {TIME_LIMIT:g} s (115 days) of simulated time")
+    return duration
+
+
 def load_scenario(path: str | Path) -> Scenario:
     """Read and check a scenario file and its base parameter file; the overrides are checked
     per run.
@@ -226,20 +247,16 @@ def load_scenario(path: str | Path) -> Scenario:
             raise ConfigError(f"{path}: base", f"{base_text!r} is not a usable file name ({exc})") from None
         _check_base(base_path, f"{path}: base")
         base = str(base_path)
-    raw_duration = tree.get("duration", 0.1)
-    try:
-        if isinstance(raw_duration, bool):
-            raise TypeError
-        duration = float(raw_duration)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{path}: duration", f"must be a number of seconds (got {raw_duration!r})") from None
-    if not (math.isfinite(duration) and duration > 0.0):
-        raise ConfigError(f"{path}: duration", f"must be a positive, finite number of seconds (got {duration})")
+    duration = _duration(tree.get("duration", 0.1), f"{path}: duration")
     common = _mapping(tree.get("set"), f"{path}: set")
     common_labels = _mapping(tree.get("labels"), f"{path}: labels")
-    listed = tree.get("runs") or [{"name": name}]
-    if not isinstance(listed, list):
+    listed = tree.get("runs")
+    if listed is None:
+        listed = [{"name": name}]
+    elif not isinstance(listed, list):
         raise ConfigError(f"{path}: runs", "must be a list of runs")
+    elif not listed:
+        raise ConfigError(f"{path}: runs", "is empty: list the runs, or leave the key out for one run of the scenario")
     grid = _mapping(tree.get("grid"), f"{path}: grid")
     for key, values in grid.items():
         if not isinstance(values, list) or not values:
@@ -273,9 +290,9 @@ def load_scenario(path: str | Path) -> Scenario:
             if len(full) > MAX_NAME:
                 full = f"{full[: MAX_NAME - 9]}.{_digest(full, 8)}"
             labels = {**common_labels, **run_labels, **point}
-            runs.append(
-                RunSpec(full, {**common, **run_set, **point}, {k: str(v) for k, v in labels.items()}, duration, base)
-            )
+            runs.append(RunSpec(
+                full, {**common, **run_set, **point}, {k: str(v) for k, v in labels.items()}, duration, base, name
+            ))
     seen: dict[str, str] = {}
     repeated: set[str] = set()
     for run in runs:
@@ -291,104 +308,6 @@ def load_scenario(path: str | Path) -> Scenario:
 
 
 # -- the sweep (parent process) --------------------------------------------------------------
-
-
-def write_manifest(out: str | Path | Location, rows: list[dict[str, Any]]) -> None:
-    """Write ``manifest.json`` and ``manifest.csv`` (labels and overrides as JSON), atomically."""
-    location = Location.of(out)
-    location.write_text(MANIFEST_JSON, json.dumps(rows, indent=2, sort_keys=False) + "\n")
-    buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fieldnames=COLUMNS, lineterminator="\n")
-    writer.writeheader()
-    for row in rows:
-        flat = dict(row)
-        flat["labels"] = json.dumps(row["labels"], sort_keys=True)
-        flat["overrides"] = json.dumps(row["overrides"], sort_keys=True)
-        writer.writerow(flat)
-    location.write_text(MANIFEST_CSV, buffer.getvalue())
-
-
-def read_manifest(out: str | Path | Location) -> list[dict[str, Any]]:
-    """The rows of ``manifest.json`` (empty if there is none or it is unreadable)."""
-    text = Location.of(out).read_text(MANIFEST_JSON)
-    try:
-        rows = json.loads(text) if text is not None else []
-    except (ValueError, RecursionError):
-        return []
-    return [r for r in rows if isinstance(r, dict) and isinstance(r.get("name"), str)] if isinstance(rows, list) else []
-
-
-def _number(value: Any) -> float:
-    """A manifest figure as a number (0 for anything else)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        return 0.0
-    return float(value)
-
-
-def _expected_samples(spec: RunSpec) -> int | str:
-    """How many samples the run records, or why its parameters do not load."""
-    from gear_rig_sim.model.channels import samples_in
-    from gear_rig_sim.ros.params_file import load_params
-
-    try:
-        return samples_in(spec.duration, load_params(spec.base, spec.overrides).sample_period)
-    except Exception as exc:  # noqa: BLE001 - whatever stops the parameters stops the run too
-        return f"its parameters do not load ({exc})"
-
-
-def _read_recording(path: Path) -> tuple[int, dict[str, str], str]:
-    """(samples, metadata info, problem) of a recording read back in full; problem "" if sound."""
-    from gear_rig_sim.recording import dataset
-
-    try:
-        ds = dataset.load(path, lazy=True)
-        count = sum(len(next(iter(block.values()))) for block in ds.iter_blocks(1 << 20))
-    except DatasetError as exc:
-        text = str(exc)
-        return 0, {}, text.removeprefix(f"{path}: ")
-    except Exception as exc:  # noqa: BLE001 - a damaged file fails in many ways
-        return 0, {}, f"unreadable ({type(exc).__name__}: {exc})"
-    return count, ds.info, ""
-
-
-def _inspect(out: Location, name: str) -> tuple[int, dict[str, str], str]:
-    """:func:`_read_recording` of ``name`` in the output (a URL's file is downloaded first)."""
-    folder = out.local_folder
-    if folder is not None:
-        return _read_recording(folder / name)
-    with tempfile.TemporaryDirectory(prefix="gear_rig_sim-check-") as scratch:
-        local = Path(scratch) / name
-        try:
-            out.fetch(name, local)
-        except Exception as exc:  # noqa: BLE001 - fsspec backends raise many kinds
-            return 0, {}, f"cannot download it ({type(exc).__name__}: {exc})"
-        return _read_recording(local)
-
-
-def _resumed(out: Location, spec: RunSpec, old: Row | None) -> tuple[Row | None, str]:
-    """The row of a run whose final file is there and sound, or (None, what is wrong with it).
-
-    The file must read back complete, with the sample count of its manifest row (or, without
-    a row, the count its parameters give, and the overrides of its spec)."""
-    done = old is not None and old.get("status") == DONE and _number(old.get("samples")) > 0
-    expected = int(_number(old.get("samples"))) if done and old is not None else _expected_samples(spec)
-    if isinstance(expected, str):
-        return None, expected
-    count, info, problem = _inspect(out, spec.file)
-    if problem:
-        return None, problem
-    if count != expected:
-        return None, f"it holds {count} samples, not {expected}"
-    if old is None:
-        recorded = info.get("gear_rig_sim.overrides", "")
-        wanted = json.loads(json.dumps(spec.overrides, default=str))
-        with contextlib.suppress(ValueError):
-            recorded = json.loads(recorded)
-        if recorded != wanted:
-            return None, "it was recorded with other overrides"
-    message = str(old.get("message") or "") if done and old is not None else "complete file found on resume"
-    wall = _number(old.get("wall_time")) if done and old is not None else 0.0
-    return manifest_row(spec, DONE, message, count, wall), ""
 
 
 def _with_note(row: Row, note: str) -> Row:
@@ -409,13 +328,22 @@ def _output(out_dir: str | Path, storage_options: Mapping[str, Any] | None, exec
         )
     try:
         out.prepare()
+    except ConfigError:
+        raise
     except (FileExistsError, NotADirectoryError):
         raise ConfigError("--out", f"{out.target} is a file, not a folder") from None
     except OSError as exc:
         raise ConfigError("--out", f"cannot create {out.target} ({exc.strerror or exc})") from None
     except Exception as exc:  # noqa: BLE001 - a URL: a missing backend, credentials, the network
-        raise ConfigError("--out", f"cannot use {out.target} ({type(exc).__name__}: {exc})") from None
+        raise ConfigError("--out", f"cannot use {out.target} ({_line(exc)})") from None
     return out
+
+
+def _line(exc: BaseException) -> str:
+    """An exception as ``Type: message``, on one line."""
+    from gear_rig_sim.recording.mcapread import exc_line
+
+    return f"{type(exc).__name__}: {exc_line(exc)}"
 
 
 def _lock(out: Location) -> OutputLock:
@@ -428,7 +356,7 @@ def _lock(out: Location) -> OutputLock:
     except OSError as exc:
         raise ConfigError("--out", f"cannot write the lock {lock.where} ({exc.strerror or exc})") from None
     except Exception as exc:  # noqa: BLE001 - a URL: credentials, the network
-        raise ConfigError("--out", f"cannot write the lock {lock.where} ({type(exc).__name__}: {exc})") from None
+        raise ConfigError("--out", f"cannot write the lock {lock.where} ({_line(exc)})") from None
 
 
 def _remove(out: Location, name: str) -> None:
@@ -451,8 +379,9 @@ def run_sweep(
 ) -> SweepResult:
     """Run (or resume) every run of a scenario on an executor.
 
-    Everything is checked before the first run starts: the scenario and its base file, the
-    executor, the output (created, then locked against other sweeps) and, on resume, every
+    Everything is checked before the first run starts and before anything is written: the
+    scenario and its base file, the executor (an existing scheduler must answer), then the
+    output (created, then locked against other sweeps) and, on resume, its manifest and every
     final file found there.
 
     Args:
@@ -475,7 +404,9 @@ def run_sweep(
 
     Raises:
         ConfigError: the scenario or base file is malformed, the executor is unknown or
-            unavailable, the output cannot be used or another sweep holds it.
+            unavailable, the output cannot be used, another sweep or scenario holds it, its
+            manifest is not one, or something other than a file is where a run's file should be.
+        OutputError: the output failed while runs went (what it holds is kept).
         KeyboardInterrupt: SIGINT/SIGTERM stopped the sweep (the manifest says what is done;
             run again to finish).
     """
@@ -498,6 +429,27 @@ def run_sweep(
         lock.release()
 
 
+def _plan(scenario: Scenario, out: Location) -> Plan:
+    """The resume plan (:mod:`gear_rig_sim.sweeps.resume`); a URL that fails here is refused."""
+    try:
+        return plan_resume(out, scenario.runs, previous_rows(out, scenario.name))
+    except ConfigError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - a URL: credentials, the network
+        raise ConfigError("--out", f"cannot read {out.target} ({_line(exc)})") from None
+
+
+def _stored(out: Location, action: Callable[[], object], what: str) -> None:
+    """Do ``action`` on the output while runs go; a failure stops the sweep (OutputError)."""
+    try:
+        action()
+    except Exception as exc:  # noqa: BLE001 - OSError for a folder, many kinds for a URL
+        raise OutputError(
+            f"cannot {what} in {out.target} ({_line(exc)}); what it holds is kept: run the same command again "
+            "to resume"
+        ) from None
+
+
 def _sweep(
     scenario: Scenario,
     out: Location,
@@ -509,26 +461,20 @@ def _sweep(
     retries: int,
     progress: IO[str] | None,
 ) -> SweepResult:
-    """The sweep proper, with the output locked: resume check, runs, manifest."""
-    out.remove_partials()
-    previous = {row["name"]: row for row in read_manifest(out)}
-    todo: list[RunSpec] = []
-    redone: dict[str, str] = {}
-    for spec in scenario.runs:
-        old = previous.get(spec.name)
-        if out.exists(spec.file):
-            if old is None or old.get("key") == spec.key:
-                row, problem = _resumed(out, spec, old)
-                if row is not None:
-                    result.rows.append(row)
-                    result.skipped += 1
-                    continue
-                redone[spec.name] = f"recorded again: the file found on resume was damaged ({problem})"
-                say(f"{out.url(spec.file)} is damaged ({problem}); the run is recorded again")
-            _remove(out, spec.file)  # damaged, or recorded from another version of the scenario
-        result.rows.append(manifest_row(spec, PENDING, redone.get(spec.name, "")))
-        todo.append(spec)
-    write_manifest(out, result.rows)
+    """The sweep proper, with the output locked: resume plan (every check before any change),
+    runs, manifest."""
+    plan = _plan(scenario, out)
+    for name in plan.remove:
+        _remove(out, name)
+    for note in plan.notes:
+        say(note)
+    result.rows, result.skipped, todo, redone = plan.rows, plan.skipped, plan.todo, plan.redone
+
+    def save() -> None:
+        _stored(out, lambda: write_manifest(out, result.rows), f"write {MANIFEST_JSON}")
+
+    _stored(out, out.remove_partials, "remove stale temporary files")
+    save()
     position = {row["name"]: i for i, row in enumerate(result.rows)}
     total = len(result.rows)
     bar = ProgressBar(f"sweep {scenario.name}", "runs", enabled=progress is not None, stream=progress, counts=True)
@@ -548,21 +494,24 @@ def _sweep(
                 if row["name"] in redone:
                     row = _with_note(row, redone[row["name"]])
                 result.rows[position[row["name"]]] = row
-                write_manifest(out, result.rows)
+                save()
                 bar(total - result.count(PENDING), total, failed())
     except KeyboardInterrupt:
-        out.remove_partials()
+        _stored(out, out.remove_partials, "remove temporary files")
         for i, row in enumerate(result.rows):
             if row["status"] == PENDING:
                 result.rows[i] = {**row, "status": INTERRUPTED, "message": "sweep interrupted; run it again"}
-        write_manifest(out, result.rows)
+        save()
         bar.finish(total - result.count(INTERRUPTED), total, failed())
         raise
-    out.remove_partials()  # what workers that died mid-run left (their runs were redone)
+    # what workers that died mid-run left (their runs were redone)
+    _stored(out, out.remove_partials, "remove temporary files")
     return result
 
 
 __all__ = [
+    "MANIFEST_CSV",
+    "MANIFEST_JSON",
     "MAX_DEPTH",
     "MAX_NAME",
     "MAX_RUNS",
