@@ -1,22 +1,17 @@
-"""Reading YAML files as YAML 1.2, bounded: the project's parameter files, scenarios and ROS 2
-params files (``--config``, a sweep's scenario and base, the ``--params-file`` of either side,
-the dds side's ``-p`` values) all go through :func:`read_text` (a checked, size-bounded UTF-8
-read) and :func:`load_yaml` (PyYAML's safe loader with YAML 1.2's core schema), and nested
-parameter names become dotted ones through :func:`flatten`.
+"""Reading YAML as YAML 1.2, bounded: every YAML file of the project (``--config``, a sweep's
+scenario and base, the ``--params-file`` of either side) goes through :func:`load_yaml_file`
+(:func:`read_text`, a checked, size-bounded UTF-8 read, then :func:`load_yaml`, PyYAML's safe
+loader with YAML 1.2's core schema); the dds side's ``-p`` values and a sweep's
+``--storage-option`` values through :func:`load_value`. :func:`flatten` makes nested names dotted.
 
-The bounds, each refused in one line naming the file and the bound before the work it would
-cost (the project's own files are under 10 KB, 1,000 values and 8 levels):
-
-- :data:`MAX_YAML_BYTES` (1 MiB) per parameter or params file (a scenario: the sweep's 16 MiB);
-- :data:`MAX_YAML_DEPTH` (32) levels of nesting, an alias counted at the depth it is used;
-- :data:`MAX_YAML_NODES` (100,000) values in one document (scalars, sequences, mappings and
-  their keys), an alias counted at each use with all it names: a "billion laughs" of a few
-  hundred bytes is refused at once instead of filling the memory;
-- :data:`MAX_YAML_KEYS` (10,000) keys in one mapping, each at most :data:`MAX_YAML_KEY_CHARS`
-  (1,000) characters; integers of at most :data:`MAX_INT_DIGITS` (1,000) digits;
-- no key given twice in one mapping, nor one dotted name twice (``pinion: {mass: 1}`` beside
-  ``pinion.mass: 2``): both lines are said instead of the last silently winning; no alias inside
-  the node it names (a recursive structure).
+The bounds (the constants below), each refused in one line naming the file and the bound before
+the work it would cost (the project's own files are under 10 KB, 1,000 values and 8 levels):
+1 MiB a file (a scenario: the sweep's 16 MiB), 32 levels of nesting, 100,000 values with an
+alias counted at each use with all it names (a "billion laughs" of a few hundred bytes is
+refused at once), 10,000 keys a mapping of at most 1,000 characters each, integers of at most
+1,000 digits; no key given twice in one mapping, nor one dotted name twice (``pinion: {mass: 1}``
+beside ``pinion.mass: 2``; both lines are said), no alias inside the node it names. libyaml
+parses where PyYAML has it (50 times PyYAML's own speed); the bounds are checked either way.
 """
 
 from __future__ import annotations
@@ -27,31 +22,37 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from yaml.composer import Composer
+from yaml.constructor import SafeConstructor
+from yaml.resolver import Resolver
 
 from gear_rig_sim.errors import ConfigError
+
+try:  # libyaml's scanner and parser (PyYAML's wheels have it)
+    from yaml.cyaml import CParser as _Parser
+except ImportError:  # pragma: no cover - a PyYAML built without libyaml: its own reader and parser
+    class _Parser(yaml.reader.Reader, yaml.scanner.Scanner, yaml.parser.Parser):  # type: ignore[no-redef]
+        def __init__(self, stream: str) -> None:
+            yaml.reader.Reader.__init__(self, stream)
+            yaml.scanner.Scanner.__init__(self)
+            yaml.parser.Parser.__init__(self)
 
 #: Deepest nesting of a parameter file's names (``section.name``; a little slack for errors to
 #: name the unknown key rather than its depth).
 MAX_NAME_DEPTH = 4
-
 #: Deepest nesting any YAML file of the project may have (refused while parsing, before the
 #: recursion of the composer or of a reader runs out).
 MAX_YAML_DEPTH = 32
-
 #: Largest parameter file or ROS 2 params file, bytes (the project's own are about 6 KB).
 MAX_YAML_BYTES = 2**20
-
 #: Most values in one YAML document (scalars, sequences, mappings and mapping keys), an alias
 #: counted at each use with everything under its anchor (the project's largest file has ~800;
-#: 100,000 take PyYAML a few seconds).
+#: composing 100,000 takes about a second).
 MAX_YAML_NODES = 100_000
-
 #: Most keys in one mapping (a parameter file has about 80 names).
 MAX_YAML_KEYS = 10_000
-
 #: Longest mapping key, characters (the longest parameter names are QoS overrides, ~80).
 MAX_YAML_KEY_CHARS = 1_000
-
 #: Most digits of an integer (Python refuses to print one of more than 4,300 decimal digits).
 MAX_INT_DIGITS = 1_000
 
@@ -84,11 +85,9 @@ def _line(mark: Any) -> int:
     return int(mark.line) + 1 if mark is not None else 0
 
 
-class Yaml12Loader(yaml.SafeLoader):
-    """PyYAML's safe loader with YAML 1.2's core schema for plain scalars, refusing, while it
-    composes, what is beyond the module's bounds (:class:`YamlRefused`): nesting deeper than
-    :data:`MAX_YAML_DEPTH`, more than :data:`MAX_YAML_NODES` values (an alias counted at each
-    use with all it names), too many or too long keys, a key given twice.
+class Yaml12Loader(Composer, _Parser, SafeConstructor, Resolver):
+    """PyYAML's safe loader (libyaml's parser where there is one) with YAML 1.2's core schema for
+    plain scalars, refusing while it composes what is beyond the module's bounds (:class:`YamlRefused`).
 
     PyYAML implements YAML 1.1, where ``1:30`` is 90 (sexagesimal), ``yes``/``on`` are true,
     ``010`` is 8 (octal) and ``1_000`` is 1000; under 1.2 the first two are strings and the
@@ -96,7 +95,10 @@ class Yaml12Loader(yaml.SafeLoader):
     """
 
     def __init__(self, stream: str) -> None:
-        super().__init__(stream)
+        _Parser.__init__(self, stream)
+        Composer.__init__(self)
+        SafeConstructor.__init__(self)
+        Resolver.__init__(self)
         self._nodes = 0  # values composed so far, aliases expanded
         self._heights: list[int] = []  # per open node: the height of its tallest child so far
         self._anchored: dict[str, tuple[int, int]] = {}  # anchor: (values, height) it names
@@ -192,7 +194,7 @@ class Yaml12Loader(yaml.SafeLoader):
 
 Yaml12Loader.yaml_implicit_resolvers = {
     first: [(tag, regexp) for tag, regexp in resolvers if tag.rsplit(":", 1)[-1] not in ("bool", "int", "float")]
-    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+    for first, resolvers in Resolver.yaml_implicit_resolvers.items()
 }
 Yaml12Loader.add_implicit_resolver(
     "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF")
@@ -207,7 +209,7 @@ Yaml12Loader.add_implicit_resolver(
 )
 
 
-def _construct_int(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> int:
+def _construct_int(loader: Yaml12Loader, node: yaml.ScalarNode) -> int:
     text = str(loader.construct_scalar(node))
     digits = text.lstrip("+-")
     if len(digits[2:] if digits.startswith(("0o", "0x")) else digits) > MAX_INT_DIGITS:
@@ -220,17 +222,29 @@ def _construct_int(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> int:
 Yaml12Loader.add_constructor("tag:yaml.org,2002:int", _construct_int)
 
 
+def _parse(text: str) -> Any:
+    """``text`` through :class:`Yaml12Loader`; libyaml's nesting limit (1,000) is ours too."""
+    try:
+        return yaml.load(text, Loader=Yaml12Loader)
+    except yaml.MarkedYAMLError as exc:
+        if "maximum nesting depth" in str(exc.problem):
+            raise YamlTooDeep(f"nested more than {MAX_YAML_DEPTH} levels deep") from None
+        raise
+
+
 def load_yaml(text: str, source: str) -> Any:
     """Parse YAML text with :class:`Yaml12Loader`, within the module's bounds; every failure is
     a ConfigError naming ``source`` (and the bound, or the line)."""
     try:
-        return yaml.load(text, Loader=Yaml12Loader)
+        return _parse(text)
     except (YamlTooDeep, RecursionError):
         raise ConfigError(source, f"nested too deeply (more than {MAX_YAML_DEPTH} levels)") from None
     except YamlRefused as exc:
         raise ConfigError(source, str(exc)) from None
     except yaml.YAMLError as exc:
         raise ConfigError(source, f"not valid YAML ({' '.join(str(exc).split())})") from None
+    except UnicodeEncodeError as exc:  # a lone surrogate (undecodable bytes of a command line)
+        raise ConfigError(source, f"is not UTF-8 text (character {exc.start})") from None
 
 
 def load_value(text: str, source: str) -> Any:
@@ -239,11 +253,17 @@ def load_value(text: str, source: str) -> Any:
     if not text.strip():
         return text
     try:
-        return yaml.load(text, Loader=Yaml12Loader)
+        return _parse(text)
     except YamlRefused as exc:
         raise ConfigError(source, str(exc)) from None
-    except yaml.YAMLError:
+    except (yaml.YAMLError, UnicodeEncodeError):
         return text
+
+
+def load_yaml_file(path: str | Path, what: str, max_bytes: int = MAX_YAML_BYTES) -> Any:
+    """The YAML tree of the file ``path`` (:func:`read_text`, then :func:`load_yaml`), within the
+    module's bounds; else a ConfigError naming the file (``what`` it was to be: "a parameter file")."""
+    return load_yaml(read_text(path, what, max_bytes), str(path))
 
 
 def read_text(path: str | Path, what: str, max_bytes: int = MAX_YAML_BYTES) -> str:
@@ -274,18 +294,7 @@ def read_text(path: str | Path, what: str, max_bytes: int = MAX_YAML_BYTES) -> s
 
 
 __all__ = [
-    "MAX_INT_DIGITS",
-    "MAX_NAME_DEPTH",
-    "MAX_YAML_BYTES",
-    "MAX_YAML_DEPTH",
-    "MAX_YAML_KEYS",
-    "MAX_YAML_KEY_CHARS",
-    "MAX_YAML_NODES",
-    "Yaml12Loader",
-    "YamlRefused",
-    "YamlTooDeep",
-    "flatten",
-    "load_value",
-    "load_yaml",
-    "read_text",
+    "MAX_INT_DIGITS", "MAX_NAME_DEPTH", "MAX_YAML_BYTES", "MAX_YAML_DEPTH", "MAX_YAML_KEYS", "MAX_YAML_KEY_CHARS",
+    "MAX_YAML_NODES", "Yaml12Loader", "YamlRefused", "YamlTooDeep", "flatten", "load_value", "load_yaml",
+    "load_yaml_file", "read_text",
 ]

@@ -12,7 +12,7 @@ from typing import Any
 
 from gear_rig_sim.errors import ConfigError
 from gear_rig_sim.model.params import Parameters, check_names, from_flat, parse_overrides
-from gear_rig_sim.yaml12 import MAX_YAML_BYTES, flatten, load_yaml, read_text
+from gear_rig_sim.yaml12 import flatten, load_yaml_file
 
 
 def _node_pattern(key: str) -> re.Pattern[str]:
@@ -59,8 +59,7 @@ def read_yaml(path: str | Path, node_path: str = DEFAULT_NODE_PATH) -> dict[str,
     with none for it is an error, not a silent run on the defaults). The file is read within
     :mod:`gear_rig_sim.yaml12`'s bounds (at most :data:`~gear_rig_sim.yaml12.MAX_YAML_BYTES`,
     no key given twice, aliases counted at each use)."""
-    source = str(path)
-    return yaml_values(load_yaml(read_text(path, "a parameter file", MAX_YAML_BYTES), source), source, node_path)
+    return yaml_values(load_yaml_file(path, "a parameter file"), str(path), node_path)
 
 
 def yaml_values(tree: Any, source: str, node_path: str = DEFAULT_NODE_PATH) -> dict[str, Any]:

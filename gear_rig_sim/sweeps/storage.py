@@ -30,9 +30,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from gear_rig_sim.errors import ConfigError, GearRigError
+from gear_rig_sim.yaml12 import load_value
 
 #: What a writer leaves while a file is incomplete (the recorder's and :meth:`Location.publish`'s).
 PARTIAL_GLOB = ".*.mcap.*.part"
@@ -51,8 +50,10 @@ def is_url(target: str | Path) -> bool:
 
 
 def parse_storage_options(items: Iterable[str]) -> dict[str, Any]:
-    """``KEY=VALUE`` words to fsspec storage options: VALUE read as a YAML scalar (``true``,
-    ``3``; anything else stays text), dotted keys nested (``client_kwargs.region_name=eu``).
+    """``KEY=VALUE`` words to fsspec storage options: VALUE read as a YAML 1.2 scalar (``true``,
+    ``3``) within :mod:`gear_rig_sim.yaml12`'s bounds; anything else (a collection, not YAML,
+    beyond a bound) stays text, never said back (it may be a secret). Dotted keys nest
+    (``client_kwargs.region_name=eu``).
 
     Raises:
         ConfigError: a word without ``=`` or with an empty key.
@@ -64,8 +65,8 @@ def parse_storage_options(items: Iterable[str]) -> dict[str, Any]:
         if not sep or not all(part.strip() for part in parts):
             raise ConfigError("--storage-option", f"{item!r} must look like KEY=VALUE (e.g. endpoint_url=http://...)")
         try:
-            value: Any = yaml.safe_load(text) if text.strip() else text
-        except yaml.YAMLError:
+            value: Any = load_value(text, "--storage-option")
+        except ConfigError:
             value = text
         if not isinstance(value, (str, int, float, bool)) and value is not None:
             value = text

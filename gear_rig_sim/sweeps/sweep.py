@@ -71,15 +71,13 @@ from gear_rig_sim.sweeps.manifest import MANIFEST_CSV, MANIFEST_JSON, previous_r
 from gear_rig_sim.sweeps.resume import Plan, plan_resume
 from gear_rig_sim.sweeps.runs import DONE, FAILED, INTERRUPTED, PENDING, Row, RunSpec
 from gear_rig_sim.sweeps.storage import PROCESS_LOCAL_SCHEMES, Location, OutputError
-from gear_rig_sim.yaml12 import MAX_YAML_DEPTH, MAX_YAML_NODES, load_yaml, read_text
+from gear_rig_sim.yaml12 import MAX_YAML_BYTES, MAX_YAML_DEPTH, load_yaml_file
 
-#: Deepest nesting of a scenario or base parameter file (the parameter files' bound).
+#: Deepest nesting of a scenario or base parameter file (the YAML reader's bound; its other
+#: bounds, :mod:`gear_rig_sim.yaml12`'s, apply too).
 MAX_DEPTH = MAX_YAML_DEPTH
-#: Most YAML values in one file (an alias counts each time it is used; load_yaml's bound).
-MAX_NODES = MAX_YAML_NODES
-#: Largest scenario file and base parameter file, bytes.
+#: Largest scenario file, bytes (a base parameter file: any parameter file's, ``MAX_YAML_BYTES``).
 MAX_SCENARIO_BYTES = 16 * 2**20
-MAX_BASE_BYTES = 2**20
 #: Most runs in one scenario.
 MAX_RUNS = 100_000
 #: Longest run name, characters (its file name stays within the common 255-byte limit).
@@ -128,36 +126,29 @@ def _mapping(value: Any, where: str) -> dict[str, Any]:
     return {str(k): v for k, v in value.items()}
 
 
-def _check_tree(tree: Any, key: str, subject: str, params: bool) -> None:
-    """Bounded nesting and size; in a parameter file every ``ros__parameters`` is a mapping."""
-    stack: list[tuple[Any, int]] = [(tree, 0)]
-    nodes = 0
+def _check_ros_parameters(tree: Any, key: str, subject: str) -> None:
+    """In a parameter file every ``ros__parameters`` is a mapping (the tree is bounded already:
+    :func:`~gear_rig_sim.yaml12.load_yaml_file` counted its values, aliases at each use)."""
+    stack: list[Any] = [tree]
     while stack:
-        node, depth = stack.pop()
-        nodes += 1
-        if nodes > MAX_NODES:
-            raise ConfigError(key, f"{subject} holds too many values (more than {MAX_NODES}, aliases counted each use)")
-        if depth > MAX_DEPTH:
-            raise ConfigError(key, f"{subject} is nested too deeply (more than {MAX_DEPTH} levels)")
+        node = stack.pop()
         if isinstance(node, Mapping):
-            if params and "ros__parameters" in node and not isinstance(node["ros__parameters"], Mapping):
+            if "ros__parameters" in node and not isinstance(node["ros__parameters"], Mapping):
                 value = node["ros__parameters"]
                 got = "null" if value is None else f"a {type(value).__name__}"
                 raise ConfigError(key, f"{subject}: ros__parameters must be a mapping of names to values (got {got})")
-            stack.extend((child, depth + 1) for child in node.values())
+            stack.extend(node.values())
         elif isinstance(node, list):
-            stack.extend((child, depth + 1) for child in node)
+            stack.extend(node)
 
 
-def _yaml_file(path: Path, key: str, what: str, limit: int, params: bool = False) -> Any:
-    """The YAML tree of a small UTF-8 file (:func:`gear_rig_sim.yaml12.read_text` and
-    ``load_yaml``), bounded in nesting and size; any other file is a ConfigError (``key``: problem)."""
+def _yaml_file(path: Path, key: str, what: str, limit: int) -> Any:
+    """The YAML tree of a small UTF-8 file, within :mod:`gear_rig_sim.yaml12`'s bounds
+    (:func:`~gear_rig_sim.yaml12.load_yaml_file`); any other file is a ConfigError (``key``: problem)."""
     try:
-        tree = load_yaml(read_text(path, what, limit), str(path))
+        return load_yaml_file(path, what, limit)
     except ConfigError as exc:
         raise ConfigError(key, exc.problem if key == str(path) else str(exc)) from None
-    _check_tree(tree, key, f"{what} {path}", params)
-    return tree
 
 
 def _check_base(base: Path, key: str) -> None:
@@ -167,7 +158,8 @@ def _check_base(base: Path, key: str) -> None:
     from gear_rig_sim.ros.params_file import yaml_values
 
     subject = f"the base parameter file {base}"
-    tree = _yaml_file(base, key, "the base parameter file", MAX_BASE_BYTES, params=True)
+    tree = _yaml_file(base, key, "the base parameter file", MAX_YAML_BYTES)
+    _check_ros_parameters(tree, key, subject)
     if tree is not None and not isinstance(tree, Mapping):
         raise ConfigError(key, f"{subject} must hold a mapping of names to values")
     try:

@@ -27,7 +27,7 @@ from typing import Any
 
 from gear_rig_sim.errors import ConfigError
 from gear_rig_sim.ros.params_file import params_file_values
-from gear_rig_sim.yaml12 import load_value, load_yaml, read_text
+from gear_rig_sim.yaml12 import load_value, load_yaml_file
 
 _FLAGS_WITH_VALUE = ("--log-level", "-e", "--enclave", "--log-config-file")
 #: rcl's severities as Python logging levels.
@@ -133,7 +133,7 @@ def read_params_file(path: str, node_path: str) -> dict[str, Any]:
     naming the file if it cannot be read, is not a params file or is empty. Both sides read
     ``--params-file`` through this (the ``rclpy`` side checks the files before rcl, which
     takes an empty or unreadable one in silence)."""
-    tree = load_yaml(read_text(path, "a ROS 2 params file"), path)
+    tree = load_yaml_file(path, "a ROS 2 params file")
     return params_file_values(tree, node_path, path)
 
 
