@@ -312,7 +312,46 @@ class DdsClient(_Recording):
         self.transport.shutdown()
 
 
-class RclpyClient(_Recording):
+class SpunNode:
+    """A real rclpy node (Fast DDS) in a context of its own, spun on a thread of its own once
+    :meth:`start` is called (after its endpoints are made); :meth:`close` undoes it all."""
+
+    def __init__(self, domain: int, name: str, use_sim_time: bool = False) -> None:
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
+        from rclpy.parameter import Parameter
+        from rclpy.signals import SignalHandlerOptions
+
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
+        overrides = [Parameter("use_sim_time", Parameter.Type.BOOL, True)] if use_sim_time else []
+        self.node = Node(name, context=self.context, parameter_overrides=overrides)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, name=f"{name}-spin", daemon=True)
+
+    def start(self) -> None:
+        """Spin the node on its thread."""
+        self.executor.add_node(self.node)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        while not self._stop.is_set() and self.context.ok():
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def close(self) -> None:
+        """Stop the executor thread, destroy the node, shut the context down."""
+        self._stop.set()
+        self.executor.wake()
+        self._thread.join(5.0)
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.context.try_shutdown()
+
+
+class RclpyClient(_Recording, SpunNode):
     """A separate, real rclpy node (Fast DDS), in a context of its own."""
 
     kind = "rclpy"
@@ -320,19 +359,11 @@ class RclpyClient(_Recording):
     def __init__(
         self, domain: int, rig: str = m.NODE_NAME, topics: Sequence[str] = RECORDED, depth: int | None = None
     ) -> None:
-        import rclpy
-        from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
-        from rclpy.node import Node
-        from rclpy.signals import SignalHandlerOptions
-
         from gear_rig_sim.ros.transport.rclpy_backend import message_class, ros_qos
 
-        super().__init__()
+        _Recording.__init__(self)
+        SpunNode.__init__(self, domain, "gear_rig_test_client")
         self.empty = 0  #: empty samples Fast DDS delivered (counted, not decoded)
-        self.context = Context()
-        rclpy.init(context=self.context, domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
-        self.node = Node("gear_rig_test_client", context=self.context)
         for key in topics:
             spec = remote(key, rig, depth)
 
@@ -354,15 +385,7 @@ class RclpyClient(_Recording):
             for key in COMMANDS
         }
         self._torque = self._commands["torque_cmd"]
-        self._executor = SingleThreadedExecutor(context=self.context)
-        self._executor.add_node(self.node)
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._spin, name="client-spin", daemon=True)
-        self._thread.start()
-
-    def _spin(self) -> None:
-        while not self._stop.is_set() and self.context.ok():
-            self._executor.spin_once(timeout_sec=0.05)
+        self.start()
 
     def send(self, key: str, value: float) -> float:
         """Publish the command topic ``key`` (an rclpy message); the wall time (s, Unix) it was sent."""
@@ -401,15 +424,6 @@ class RclpyClient(_Recording):
         client = AsyncParameterClient(self.node, node)
         assert client.wait_for_services(timeout_sec=60.0), f"no parameter services of {node}"
         return client
-
-    def close(self) -> None:
-        """Stop the executor thread, destroy the node, shut the context down."""
-        self._stop.set()
-        self._executor.wake()
-        self._thread.join(5.0)
-        self._executor.shutdown()
-        self.node.destroy_node()
-        self.context.try_shutdown()
 
 
 def make_client(

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import pytest
 from mcap.reader import make_reader
-from rig_helpers import HAVE_RCLPY, remote, start_rig, stop_rig, unique_domain, wait_until
+from rig_helpers import HAVE_RCLPY, SpunNode, remote, start_rig, stop_rig, unique_domain, wait_until
 
 from gear_rig_sim.messages.interface import TYPESTORE
 from gear_rig_sim.recording.dataset import load
@@ -27,23 +27,16 @@ pytestmark = [
 ]
 
 
-class LifecycleClient:
+class LifecycleClient(SpunNode):
     """An rclpy node with the rig's ``change_state``/``get_state`` clients and a ``~/signals`` and
     ``/clock`` subscription noting each message's DDS source timestamp (Unix s)."""
 
     def __init__(self, domain: int) -> None:
-        import rclpy
         from lifecycle_msgs.srv import ChangeState, GetState
-        from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
-        from rclpy.node import Node
-        from rclpy.signals import SignalHandlerOptions
 
         from gear_rig_sim.ros.transport.rclpy_backend import message_class, ros_qos
 
-        self.context = Context()
-        rclpy.init(context=self.context, domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
-        self.node = Node("lifecycle_client", context=self.context)
+        super().__init__(domain, "lifecycle_client")
         self.lock = threading.Lock()
         self.blocks: list[tuple[float, np.ndarray]] = []  #: (published, samples: rows t, ...)
         self.clock: list[float] = []  #: publication times of /clock
@@ -65,16 +58,8 @@ class LifecycleClient:
             self.node.create_subscription(message_class(spec.msgtype), spec.name, receive, ros_qos(spec.qos), raw=True)
         self._change = self.node.create_client(ChangeState, "/gear_rig/change_state")
         self._get = self.node.create_client(GetState, "/gear_rig/get_state")
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._spin, daemon=True)
-        self._thread.start()
+        self.start()
         assert self._change.wait_for_service(timeout_sec=60.0), "no /gear_rig/change_state service"
-
-    def _spin(self) -> None:
-        while not self._stop.is_set() and self.context.ok():
-            self.executor.spin_once(timeout_sec=0.05)
 
     def _call(self, client: Any, request: Any) -> Any:
         future = client.call_async(request)
@@ -114,14 +99,6 @@ class LifecycleClient:
     def sim_time(self) -> float:
         with self.lock:
             return float(self.blocks[-1][1][0, -1]) if self.blocks else -1.0
-
-    def close(self) -> None:
-        self._stop.set()
-        self.executor.wake()
-        self._thread.join(5.0)
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self.context.try_shutdown()
 
 
 @pytest.fixture

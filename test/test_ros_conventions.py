@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from rig_helpers import start_rig, stop_rig, unique_domain, wait_until
+from rig_helpers import SpunNode, start_rig, stop_rig, unique_domain, wait_until
 
 from gear_rig_sim.messages import interface as m
 from gear_rig_sim.ros.transport.base import rclpy_available
@@ -23,31 +23,13 @@ BACKENDS = ("rclpy", "dds")
 TOPIC = "/gear_rig/signals"
 
 
-class Client:
+class Client(SpunNode):
     """A bare rclpy node in its own context, spun on a thread; ``use_sim_time`` on request."""
 
     def __init__(self, domain: int, use_sim_time: bool = False) -> None:
-        import rclpy
-        from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
-        from rclpy.node import Node
-        from rclpy.parameter import Parameter
-        from rclpy.signals import SignalHandlerOptions
-
-        self.context = Context()
-        rclpy.init(context=self.context, domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
-        overrides = [Parameter("use_sim_time", Parameter.Type.BOOL, True)] if use_sim_time else []
-        self.node = Node("conventions_client", context=self.context, parameter_overrides=overrides)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
+        super().__init__(domain, "conventions_client", use_sim_time)
         self.lock = threading.Lock()
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._spin, daemon=True)
-        self._thread.start()
-
-    def _spin(self) -> None:
-        while not self._stop.is_set() and self.context.ok():
-            self.executor.spin_once(timeout_sec=0.05)
+        self.start()
 
     def subscribe(self, topic: str, msgtype: str, qos: Any, received: list[Any], stamp: bool = False) -> Any:
         from gear_rig_sim.ros.transport.rclpy_backend import message_class
@@ -57,14 +39,6 @@ class Client:
                 received.append((self.node.get_clock().now().nanoseconds, msg) if stamp else msg)
 
         return self.node.create_subscription(message_class(msgtype), topic, receive, qos)
-
-    def close(self) -> None:
-        self._stop.set()
-        self.executor.wake()
-        self._thread.join(5.0)
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self.context.try_shutdown()
 
 
 @pytest.fixture
