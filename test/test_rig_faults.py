@@ -23,7 +23,7 @@ from rosbags.highlevel import AnyReader
 
 pytest.importorskip("cyclonedds", reason="the cross-process tests use the dds side")
 
-from rig_helpers import HAVE_RCLPY, make_client, start_rig, stop_rig, unique_domain, wait_until
+from rig_helpers import HAVE_RCLPY, SpunNode, make_client, start_rig, stop_rig, unique_domain, wait_until
 
 from gear_rig_sim.messages import interface as m
 from gear_rig_sim.recording.dataset import load
@@ -171,3 +171,42 @@ def test_a_diverging_command_ends_the_run_with_an_error(rig_side: str, tmp_path:
         connections = [c for c in reader.connections if c.topic == "/diagnostics"]
         recorded = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages(connections=connections)]
     assert recorded[-1].status[0].level == m.ERROR and recorded[-1].status[0].message == errors[0]
+
+
+#: Publishers that publish once each, and the pause the dds side needs after the match
+#: (docs/ros_interface.md: Cyclone takes a Fast DDS writer's data only once it has processed the
+#: writer's discovery message; 0.1 s was enough in every try, this leaves room for a loaded host).
+ONCE, PAUSE_S = 5, 1.0
+
+
+@needs_rclpy
+@pytest.mark.parametrize("backend", ["rclpy", "dds"])
+def test_commands_published_once_each_arrive(tmp_path: Path, backend: str) -> None:
+    """What ``ros2 topic pub --once`` does, five times: a reliable publisher waits for the match,
+    publishes one torque command and lingers; on the dds side after the documented pause. The
+    rig counts every one."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import Float64
+
+    domain = unique_domain()
+    log = tmp_path / "rig.log"
+    proc = start_rig(domain, ["--duration", "600"], log, backend=backend)
+    client = SpunNode(domain, "once_publisher")
+    client.start()
+    try:
+        assert wait_until(lambda: "real-time factor" in log.read_text(errors="replace"), DEADLINE, proc), \
+            log.read_text(errors="replace")
+        for i in range(ONCE):
+            pub = client.node.create_publisher(Float64, "/gear_rig/torque_cmd",
+                                               QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+            assert wait_until(lambda pub=pub: pub.get_subscription_count() >= 1, DEADLINE, proc)
+            if backend == "dds":
+                time.sleep(PAUSE_S)
+            pub.publish(Float64(data=20.0 + i))
+            time.sleep(0.5)
+            client.node.destroy_publisher(pub)
+    finally:
+        client.close()
+    assert stop_rig(proc) == 0
+    stop = re.search(r"(\d+) commands accepted, (\d+) refused, (\d+) superseded", log.read_text(errors="replace"))
+    assert stop is not None and sum(int(g) for g in stop.groups()) == ONCE, log.read_text(errors="replace")
