@@ -214,8 +214,11 @@ def test_faulty_kernel_matches_the_reference(fault: dict[str, Any]) -> None:
     scale = np.abs(expected).max(axis=1) + 1e-30
     assert np.all(np.abs(block.data[1:7] - expected).max(axis=1) / scale < 1e-6)
     assert len(np.unique(block.column("mesh_stiffness"))) >= 2
-    if fault.get("backlash.enabled"):  # the pitted tooth bounces: every contact state occurs
-        assert set(np.unique(block.column("contact_state"))) == {-1.0, 0.0, 1.0}
+    if fault.get("backlash.enabled"):
+        # the pitted tooth bounces off its drive flank; the load pushes the centres apart, which
+        # opens the backlash from its nominal 0.1 µm (2 sin α' per unit of d'), so the back flanks
+        # stay apart (back-flank contact against the reference: test_backlash_geometry.py)
+        assert set(np.unique(block.column("contact_state"))) == {0.0, 1.0}
     terms = [ref.stiffness(q) for q in expected.T]
     forces = np.array([ref.mesh_force(q, v, m) for q, v, m in zip(expected.T, block.data[7:13].T, terms)])
     same = block.column("mesh_stiffness") == np.array([k for k, _ in terms])  # not at a switch

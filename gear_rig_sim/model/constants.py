@@ -12,7 +12,7 @@ import numpy as np
 
 from gear_rig_sim.model import dynamics as dyn
 from gear_rig_sim.model.faults import fault_terms
-from gear_rig_sim.model.geometry import SIGNS, path_of_addenda
+from gear_rig_sim.model.geometry import SIGNS, involute, path_of_addenda
 from gear_rig_sim.model.params import Parameters
 
 
@@ -49,6 +49,7 @@ def pack_constants(params: Parameters, model: str) -> np.ndarray:
     c[dyn.C_MAXIT] = params.integrator.max_iterations
     c[dyn.C_COSA0] = cos_a0
     c[dyn.C_SINA0] = sin_a0
+    c[dyn.C_INV_A0] = involute(math.atan2(sin_a0, cos_a0))
     c[dyn.C_SIGN] = SIGNS[params.mesh.sign_convention]
     active, tooth, teeth, reduction, error = fault_terms(params)
     if active:

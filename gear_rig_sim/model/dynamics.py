@@ -40,8 +40,9 @@ Faults (docs/faults.md, gear_rig_sim.model.faults), behind constants that are 0 
 model: with C_FAULT the stiffness of a part comes from the pairs in contact, one of them
 perhaps the faulty tooth's (its changes fall on the changes of contact, where the step is
 split anyway), and the mesh force is k_m δ - k_e + c_m δ̇ with the profile-error force k_e;
-with C_BACKLASH the force is compressive only (drive flank, or back flank beyond the
-backlash) and the tangent drops the mesh term while the teeth are apart.
+with C_BACKLASH the force is compressive only (drive flank, or back flank beyond the backlash
+b(d') of the present centre distance, along the back flank's own line of action,
+geometry.backlash_geometry) and the tangent drops the mesh term while the teeth are apart.
 
 Kernels never raise: they return a status (:data:`OK`, :data:`NOT_CONVERGED`,
 :data:`BAD_GEOMETRY`, :data:`NOT_FINITE`) and the simulator turns it into an exception.
@@ -54,8 +55,8 @@ from collections import namedtuple
 
 from gear_rig_sim.model._jit import inline_kernel, kernel
 from gear_rig_sim.model.drive import speed_control
-from gear_rig_sim.model.faults import DRIVE_FLANK, SEPARATED, contact_force, faulty_mesh_stiffness
-from gear_rig_sim.model.geometry import contact_ratio, mesh_geometry
+from gear_rig_sim.model.faults import BACK_FLANK, DRIVE_FLANK, SEPARATED, contact_force, faulty_mesh_stiffness
+from gear_rig_sim.model.geometry import backlash_geometry, contact_ratio, mesh_geometry
 from gear_rig_sim.model.mesh import crossing_fraction, mesh_cycle, mesh_phase, mesh_stiffness, phase_at
 
 # --- constants vector (SI; C_PHASE = N1/2π cycles per rad, C_INV_PB = 1/p_b) ----------------------
@@ -65,15 +66,16 @@ from gear_rig_sim.model.mesh import crossing_fraction, mesh_cycle, mesh_phase, m
     C_D, C_RB, C_INV_PB, C_PATH, C_KL, C_KU, C_CM, C_RS,
     C_DT, C_BETA, C_GAMMA, C_TOL, C_MAXIT, C_COSA0, C_SINA0,
     C_FAULT, C_F_TOOTH, C_F_TEETH, C_F_REDUCTION, C_F_ERROR, C_BACKLASH, C_BL_WIDTH, C_SIGN,
-    C_BRAKE, C_SPEED_MODE, C_SPEED_SET, C_KP, C_KI, C_TMAX,
-) = range(45)
-N_CONSTANTS = 45
+    C_BRAKE, C_SPEED_MODE, C_SPEED_SET, C_KP, C_KI, C_TMAX, C_INV_A0,
+) = range(46)
+N_CONSTANTS = 46
 #: C_FAULT, C_BACKLASH: 1.0 switches on a tooth fault / contact loss (gear_rig_sim.model.faults),
 #: 0.0 (the default) keeps the paper's model on its own code path. C_SIGN: the sign of the
 #: translational part of δ (geometry.SIGNS: -1 physical, +1 the paper's eq. 5). C_BRAKE: the
 #: brake torque T_b on the gear (N m); C_SPEED_MODE 1.0: the PI speed controller sets M every
 #: step (gear_rig_sim.model.drive) towards C_SPEED_SET (rad/s) with the gains C_KP, C_KI and
-#: the limit C_TMAX; 0.0: M is the torque the kernel is called with.
+#: the limit C_TMAX; 0.0: M is the torque the kernel is called with. C_INV_A0: inv α0 = tan α0 - α0
+#: of the nominal pressure angle (the backlash's reference, geometry.backlash_geometry).
 
 # --- state vector ------------------------------------------------------------------------
 #: q = (x1, y1, θ1, x2, y2, θ2) at S_Q (θ as the hi part of a compensated sum), q̇ at S_V,
@@ -117,8 +119,8 @@ MeshConstants = namedtuple(
     "centre_distance base_radii cos_a0 sin_a0 damping path_of_addenda inv_base_pitch k_one k_two cycles_per_rad sign",
 )
 #: The tooth fault and contact loss: on, tooth, teeth, reduction, profile error (m), backlash on,
-#: backlash width (m).
-FaultConstants = namedtuple("FaultConstants", "faulty tooth teeth reduction error backlash backlash_width")
+#: backlash b0 at the nominal centre distance (m), inv α0.
+FaultConstants = namedtuple("FaultConstants", "faulty tooth teeth reduction error backlash backlash_width involute0")
 #: The implicit step's iteration: relative tolerance, iteration limit.
 Solver = namedtuple("Solver", "tolerance max_iterations")
 
@@ -328,9 +330,17 @@ def _newton(  # type: ignore[no-untyped-def]
     """Solve the step's residuals (eqs. 13-18, typos corrected, see the module docstring) for
     the end acceleration by the modified Newton iteration, from the predictor ``a``.
 
-    ``geometry`` is (δ, ∂δ/∂x2, ∂δ/∂y2, ℓ) at the predictor. Stops on Hairer's estimate of the
-    remaining error; a first correction is accepted up to ``accept`` (S_ACCEPT, from the
-    contraction rate measured earlier) unless ``verify`` asks to re-measure the rate.
+    ``geometry`` is (δ, ∂δ/∂x2, ∂δ/∂y2, cos α, sin α, ℓ) at the predictor. Stops on Hairer's
+    estimate of the remaining error; a first correction is accepted up to ``accept`` (S_ACCEPT,
+    from the contraction rate measured earlier) unless ``verify`` asks to re-measure the rate.
+    With backlash the mesh force acts along the gradient of the flank in contact (the back
+    flank's from :func:`~gear_rig_sim.model.geometry.backlash_geometry`); the tangent's
+    rank-one term is dropped while the teeth are apart and taken back when they touch. It
+    stays along ∂δ/∂q on the back flank too: the iteration's contraction rate with it is below
+    1e-3 at Table 1's and config/realistic.yaml's masses and Δt = 1e-6 s (the mesh term is
+    small beside the masses), while solving z along the back flank's gradient, in the loop or
+    per part, slowed the step without backlash by 2-3 %. That rate differs from the one
+    measured elsewhere, so on the back flank a first correction is never accepted on it.
 
     Returns:
         (status, iterations, a', ℓ at the solution, the new ``accept``).
@@ -339,20 +349,17 @@ def _newton(  # type: ignore[no-untyped-def]
     m2, e2, j2, k2, c2, ct2, r2 = wheel2
     d, rb, cos_a0, sin_a0, sign = mesh.centre_distance, mesh.base_radii, mesh.cos_a0, mesh.sin_a0, mesh.sign
     c_m = mesh.damping
-    faulty, backlash, bl = fault.faulty, fault.backlash, fault.backlash_width
+    faulty, backlash, bl, inv0 = fault.faulty, fault.backlash, fault.backlash_width, fault.involute0
     tol, max_it = solver.tolerance, solver.max_iterations
     blocks, ecc, z, gz = tangent
     inv_a1, inv_s1, b1, bc1, inv_a2, inv_s2, b2, bc2 = blocks
     s1, co1, s2, co2 = ecc
     z0, z1, z2, z3, z4, z5 = z
-    delta, gx, gy, ell = geometry
+    delta, gx, gy, cos_a, sin_a, ell = geometry
     a0, a1, a2, a3, a4, a5 = a
     mesh_s = gdt * c_m + bdt2 * km  # s of the rank-one term
-    touching = True  # the tangent's contact: with the mesh term or (separated) without
-    if backlash and contact_force(delta, 0.0, km, ke, c_m, bl)[1] == SEPARATED:
-        touching = False
-        mesh_s = 0.0
     mesh_gain = mesh_s / (1.0 + mesh_s * gz)  # Sherman-Morrison: J⁻¹ = D⁻¹ - D⁻¹g gᵀD⁻¹ s/(1+s gᵀz)
+    tangent_state = DRIVE_FLANK  # with backlash: the contact of the tangent's mesh term (set at the first residual)
 
     last = 1.0
     it = 0
@@ -360,7 +367,7 @@ def _newton(  # type: ignore[no-untyped-def]
         it += 1
         if it > 1:
             qx1, qy1, qx2, qy2, dth1, dth2 = _newmark_positions(q, disp, (a0, a1, a2, a3, a4, a5), bdt2)
-            delta, gx, gy, _cos_a, _sin_a, ell = mesh_geometry(
+            delta, gx, gy, cos_a, sin_a, ell = mesh_geometry(
                 model, qx1, qy1, qx2, qy2, u0 + r1 * dth1 + r2 * dth2, d, rb, cos_a0, sin_a0, sign
             )
             if not math.isfinite(ell):
@@ -370,10 +377,18 @@ def _newton(  # type: ignore[no-untyped-def]
         vx1, vy1, vt1, vx2, vy2, vt2 = _newmark_velocities(vel, (a0, a1, a2, a3, a4, a5), gdt)
         ddelta = gx * (vx2 - vx1) + gy * (vy2 - vy1) + r1 * vt1 + r2 * vt2
         if backlash:
-            force, state = contact_force(delta, ddelta, km, ke, c_m, bl)
-            if (state != SEPARATED) != touching:  # the contact changed: so does the tangent
-                touching = not touching
-                mesh_s = gdt * c_m + bdt2 * km if touching else 0.0
+            width, bx, by = bl, gx, gy
+            if km * delta - ke <= 0.0:  # off the drive flank: the backlash here and the back flank's line
+                width, bx, by = backlash_geometry(
+                    model, qx1, qy1, qx2, qy2, d, rb, cos_a, sin_a, ell, inv0, bl, sign, gx, gy
+                )
+            back_rate = bx * (vx2 - vx1) + by * (vy2 - vy1) + r1 * vt1 + r2 * vt2
+            force, state = contact_force(delta, ddelta, back_rate, km, ke, c_m, width)
+            if state == BACK_FLANK:  # the force acts along the back flank's line of action
+                gx, gy = bx, by
+            if state != tangent_state or it == 1:  # the contact changed: so does the tangent
+                tangent_state = state
+                mesh_s = 0.0 if state == SEPARATED else gdt * c_m + bdt2 * km
                 mesh_gain = mesh_s / (1.0 + mesh_s * gz)
         elif faulty:
             force = km * delta - ke + c_m * ddelta  # Σ k_i (δ - e_i) + c_m δ̇, N
@@ -415,8 +430,9 @@ def _newton(  # type: ignore[no-untyped-def]
         if not (math.isfinite(err_t) and math.isfinite(err_r)):
             return NOT_FINITE, it, (a0, a1, a2, a3, a4, a5), ell, accept
         if it == 1:
-            # Remaining error ≈ θ/(1-θ)·size with θ measured earlier: accept up to S_ACCEPT.
-            limit = tol if verify else accept
+            # Remaining error ≈ θ/(1-θ)·size with θ measured earlier: accept up to S_ACCEPT (not
+            # on the back flank, whose tangent is the drive flank's: its own rate is measured).
+            limit = tol if verify or tangent_state == BACK_FLANK else accept
             if err_t <= limit * ref_t and err_r <= limit * ref_r:
                 return OK, it, (a0, a1, a2, a3, a4, a5), ell, accept
             last = max(err_t / ref_t, err_r / ref_r)
@@ -456,7 +472,7 @@ def _mesh_constants(c):  # type: ignore[no-untyped-def]
         MeshConstants(c[C_D], c[C_RB], c[C_COSA0], c[C_SINA0], c[C_CM], c[C_PATH], c[C_INV_PB], c[C_KL], c[C_KU],
                       c[C_PHASE], c[C_SIGN]),
         FaultConstants(c[C_FAULT] != 0.0, c[C_F_TOOTH], c[C_F_TEETH], c[C_F_REDUCTION], c[C_F_ERROR],
-                       c[C_BACKLASH] != 0.0, c[C_BL_WIDTH]),
+                       c[C_BACKLASH] != 0.0, c[C_BL_WIDTH], c[C_INV_A0]),
         Solver(c[C_TOL], int(c[C_MAXIT])),
     )
 
@@ -531,7 +547,7 @@ def newmark_steps(st, c, model, torque, dt, n_steps, scale):  # type: ignore[no-
                 v[3] + rest * a[3], v[4] + rest * a[4], v[5] + rest * a[5],
             )
             qx1, qy1, qx2, qy2, dth1, dth2 = _newmark_positions(q, disp, a, bdt2)  # predictor a' = a
-            delta, gx, gy, _cos_a, _sin_a, ell = mesh_geometry(
+            delta, gx, gy, cos_a, sin_a, ell = mesh_geometry(
                 model, qx1, qy1, qx2, qy2, u0 + r1 * dth1 + r2 * dth2, d, rb, cos_a0, sin_a0, sign
             )
             if not math.isfinite(ell):
@@ -549,7 +565,7 @@ def newmark_steps(st, c, model, torque, dt, n_steps, scale):  # type: ignore[no-
             verify = int(st[S_STEPS]) % RATE_CHECK_INTERVAL == 0  # measure the contraction rate again
             status, iterations, a, ell, st[S_ACCEPT] = _newton(
                 model, wheel1, wheel2, mesh, fault, solver, torque, brake, q, u0, disp, vel, a, gdt, bdt2, km, ke,
-                (delta, gx, gy, ell), tangent, verify, st[S_ACCEPT],
+                (delta, gx, gy, cos_a, sin_a, ell), tangent, verify, st[S_ACCEPT],
             )
             if status != OK:
                 return status
@@ -640,7 +656,13 @@ def write_sample(st, c, model, out, col, t, interval):  # type: ignore[no-untype
     out[OUT_TORQUE, col] = st[S_TORQUE]
     out[OUT_BRAKE, col] = c[C_BRAKE] * math.tanh(-st[S_V + 5] / BRAKE_SPEED)
     if c[C_BACKLASH] != 0.0:
-        force, state = contact_force(delta, ddelta, km, st[S_KE], c[C_CM], c[C_BL_WIDTH])
+        width, bx, by = backlash_geometry(
+            model, st[0], st[1], st[3], st[4], c[C_D], c[C_RB], cos_a, sin_a, ell, c[C_INV_A0], c[C_BL_WIDTH],
+            c[C_SIGN], gx, gy,
+        )
+        back_rate = (bx * (st[S_V + 3] - st[S_V]) + by * (st[S_V + 4] - st[S_V + 1])
+                     + c[C_R1] * st[S_V + 2] + c[C_R2] * st[S_V + 5])
+        force, state = contact_force(delta, ddelta, back_rate, km, st[S_KE], c[C_CM], width)
         out[OUT_FORCE, col] = force
         out[OUT_CONTACT, col] = state
     elif c[C_FAULT] != 0.0:

@@ -23,10 +23,11 @@ the mesh force is
 
 Backlash (``backlash.enabled``): the drive flanks carry only compression, F = max(k_m δ - k_e
 + c_m δ̇, 0) while k_m δ - k_e > 0; the back flanks touch when the rotational play exceeds the
-backlash b, δ < -b, with F = min(k_m (δ + b) + c_m δ̇, 0) (a profile error is on the drive
-flank); in between F = 0. The back
-flank is taken on the same line of action and gradient ∂δ/∂q as the drive flank (the
-torsional approximation of the back-flank geometry). The contact state (1 drive flank,
+backlash b(d'), δ < -b, with F = min(k_m (δ + b) + c_m Ġ, 0) (a profile error is on the drive
+flank), acting along the back flank's own line of action G (Ġ its rate); in between F = 0.
+b(d') follows the centre distance through the involute geometry, b0 = ``backlash.width`` at
+the nominal one, and G is the mirror of the drive flank's line about the line of centres
+(:func:`gear_rig_sim.model.geometry.backlash_geometry`). The contact state (1 drive flank,
 0 separated, -1 back flank) is the ``contact_state`` channel.
 """
 
@@ -76,14 +77,16 @@ def faulty_mesh_stiffness(phase, cycle, m_p, k_one, k_two, tooth, teeth, reducti
 
 
 @inline_kernel
-def contact_force(delta, ddelta, km, ke, cm, backlash):  # type: ignore[no-untyped-def]
-    """Mesh force (N) and contact state with contact loss and a backlash ``backlash`` (m)."""
+def contact_force(delta, ddelta, back_rate, km, ke, cm, backlash):  # type: ignore[no-untyped-def]
+    """Mesh force (N) and contact state with contact loss and the backlash ``backlash`` (m) at
+    the present centre distance; ``ddelta`` is δ̇ and ``back_rate`` the rate Ġ along the back
+    flank's gradient (m/s). The state does not depend on the rates."""
     elastic = km * delta - ke
     if elastic > 0.0:
         return max(elastic + cm * ddelta, 0.0), DRIVE_FLANK
     back = km * (delta + backlash)  # the profile error is on the drive flank only
     if back < 0.0:
-        return min(back + cm * ddelta, 0.0), BACK_FLANK
+        return min(back + cm * back_rate, 0.0), BACK_FLANK
     return 0.0, SEPARATED
 
 

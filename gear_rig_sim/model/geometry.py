@@ -16,6 +16,27 @@ pressure angle rises. ``paper`` keeps eq. 5 as printed. The torsional model has 
 
 No inverse trigonometry in the hot path: cos α = (R1+R2)/d', sin α = √(d'²-(R1+R2)²)/d',
 cos ψ = (x2-x1+d)/d', sin ψ = (y2-y1)/d'.
+
+Backlash from the centre distance (:func:`backlash_geometry`, docs/faults.md). With the
+operating pitch radii r_i' = R_i/cos α', a tooth's thickness on its operating pitch circle is
+s_i' = 2 r_i' (s_i/(2 r_i) + inv α0 - inv α'), inv α = tan α - α (r_i, s_i on the circle of
+α0); the circumferential backlash there is p' - s1' - s2', p' = p_b/cos α', and along the line
+of action (times cos α')
+
+    j(d') = p_b - cos α0 (s1 + s2) + 2 (R1 + R2) inv α' = b0 + 2 (R1 + R2) (inv α' - inv α0),
+
+b0 the backlash at the nominal d; dj/dd' = 2 sin α' (d inv α'/dd' = sin α'/(R1+R2)). The
+exact involute approaches of the two flank pairs (each along its own line of action, the
+drive flanks' and its mirror about the line of centres, the other common internal tangent of
+the base circles) add up to -j(d'). So the back flanks' approach is g = -δ - j(d') with δ of
+eq. 5 (which agrees with the involute approach to first order): the back flanks touch at
+δ = -j(d'), and ∂g/∂q = -∂δ/∂q - 2 sin α' ∂d'/∂q is, to the order of eq. 5, the mirrored line
+of action (exactly so in the nominal configuration): the back-flank force pushes the wheels
+apart along it. The ``paper`` sign negates the translational part of g too (the back flanks'
+translational coupling of eq. 5's sign): there the backlash is b0 - 2 (R1+R2) (inv α' - inv
+α0). Where the centres are too close for any play (b < 0) b is 0. The previous and torsional
+models hold α' = α0: the backlash is b0 and the back flank acts along the drive flank's line
+(their geometry has no d').
 """
 
 from __future__ import annotations
@@ -80,6 +101,41 @@ def mesh_geometry(model, x1, y1, x2, y2, u, d, rb, cos_a0, sin_a0, sign):  # typ
     gx = sign * (cx * inv_ell - k * (rb * cx * inv_ell + cy))
     gy = sign * (cy * inv_ell - k * (rb * cy * inv_ell - cx))
     return delta, gx, gy, cos_a, sin_a, ell
+
+
+@inline_kernel
+def backlash_geometry(model, x1, y1, x2, y2, d, rb, cos_a, sin_a, ell, involute0, width, sign, gx, gy):  # type: ignore[no-untyped-def]
+    """The backlash at the present centre distance and the back flank's gradient.
+
+    Args:
+        model, x1, y1, x2, y2, d, rb, sign: as for :func:`mesh_geometry`.
+        cos_a, sin_a, ell: the pressure angle α' and ℓ of :func:`mesh_geometry` here.
+        involute0: inv α0 = tan α0 - α0 of the nominal pressure angle (eq. 29).
+        width: the backlash b0 at the nominal centre distance d, m.
+        gx, gy: ∂δ/∂x2 and ∂δ/∂y2 of :func:`mesh_geometry` here.
+
+    Returns:
+        (b, bx, by): the backlash b = b0 - sign · 2 (R1+R2) (inv α' - inv α0) (m; the
+        physical sign: j(d') of the module docstring), and the back flank's gradient G =
+        ∂(-g)/∂q = ∂δ/∂q + ∂b/∂q in the form of δ's, (-bx, -by, R1, bx, by, R2); the back
+        flanks touch at δ = -b, their approach is -(δ + b) and their force acts along G.
+        Where the formula gives b < 0 (centres too close for any play: both flanks would be
+        compressed at once, which one mesh force cannot represent) b is 0 and G = ∂δ/∂q, so
+        the force stays continuous where the contact passes from one flank to the other.
+    """
+    if model != NEW:
+        return width, gx, gy
+    growth = 2.0 * (ell - rb * (math.atan2(sin_a, cos_a) + involute0))  # 2 (R1+R2)(inv α' - inv α0), tan α' = ℓ/rb
+    backlash = width - sign * growth
+    if backlash < 0.0:
+        return 0.0, gx, gy
+    slope = 2.0 * sin_a * cos_a / rb  # dj/dd' / d' = 2 sin α' / d', d' = rb/cos α'
+    return backlash, gx - sign * slope * (x2 - x1 + d), gy - sign * slope * (y2 - y1)
+
+
+def involute(alpha: float) -> float:
+    """inv α = tan α - α."""
+    return math.tan(alpha) - alpha
 
 
 @inline_kernel

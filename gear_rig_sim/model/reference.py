@@ -5,7 +5,8 @@ eqs. 3-5 with arccos and arctan, its gradient from eqs. 19-26 (with eq. 24-25's 
 restored), the full 6×6 mass matrix of eq. 27, and a Newton iteration on a
 finite-difference Jacobian of the full residual, solved by ``numpy.linalg.solve``. Tooth faults
 and backlash (docs/faults.md) are written pair by pair: the pairs in contact are listed from
-the pinion angle and summed. The tests check the numba kernels
+the pinion angle and summed; the backlash from the tooth thicknesses on the operating pitch
+circles (arccos, tan), its gradient by the chain rule. The tests check the numba kernels
 against it and the benchmark uses it as the in-run baseline.
 """
 
@@ -97,6 +98,59 @@ class ReferenceModel:
         g_x2 = sp + bracket * (-a_x1 + p_x1)  # eq. 21
         g_y2 = cp + bracket * (-a_y1 + p_y1)  # eq. 22
         return np.array([s * g_x1, s * g_y1, r1, s * g_x2, s * g_y2, r2])  # eq. 23
+
+    # --- backlash from the centre distance (docs/faults.md) ------------------------------
+    def centre_distance(self, q: np.ndarray) -> float:
+        """d', m (eq. 2)."""
+        x1, y1, _, x2, y2, _ = q
+        return math.hypot(x2 - x1 + self.d, y2 - y1)
+
+    def backlash_width(self, q: np.ndarray) -> float:
+        """The backlash b (m) along the line of action at the centre distance of ``q``.
+
+        The teeth's thicknesses s1 + s2 on the circles of α0 leave b0 at d; on the operating
+        pitch circles r_i' = R_i/cos α' they are s_i' = 2 r_i' (s_i/(2 r_i) + inv α0 - inv α'),
+        the circumferential backlash is 2π r1'/N1 - s1' - s2', and b is that times cos α'. The
+        paper's sign negates the change (the translational parts of both flanks negated); the
+        previous and torsional models keep α0, so b = b0. Never below 0.
+        """
+        assert self.backlash is not None
+        if self.model != "new":
+            return self.backlash
+        pin = self.p.pinion
+        rb = self.r1 + self.r2
+        alpha0 = self.alpha0
+        alpha = math.acos(rb / self.centre_distance(q))
+        pitch0 = 2 * math.pi * self.r1 / (pin.teeth * math.cos(alpha0))  # circular pitch on the circles of α0
+        thickness0 = pitch0 - self.backlash / math.cos(alpha0)  # s1 + s2 there
+        inv, inv0 = math.tan(alpha) - alpha, math.tan(alpha0) - alpha0
+        pitch = 2 * math.pi * self.r1 / (pin.teeth * math.cos(alpha))
+        thickness = thickness0 * math.cos(alpha0) / math.cos(alpha) + 2 * rb / math.cos(alpha) * (inv0 - inv)
+        change = (pitch - thickness) * math.cos(alpha) - self.backlash
+        return max(float(self.backlash - self.sign * change), 0.0)  # no play left: 0 (docs/faults.md)
+
+    def back_gradient(self, q: np.ndarray) -> np.ndarray:
+        """The back flank's gradient ∂δ/∂q + ∂b/∂q (its force acts along it, docs/faults.md)."""
+        grad = self.gradient(q)
+        if self.model != "new" or self.backlash_width(q) == 0.0:
+            return grad
+        x1, y1, _, x2, y2, _ = q
+        dist = self.centre_distance(q)
+        rb = self.r1 + self.r2
+        alpha = math.acos(rb / dist)
+        # d inv α/dd' = tan²α dα/dd', dα/dd' = rb/(d'² sin α); db/dd' = -sign · 2 rb d inv α/dd'
+        slope = -self.sign * 2 * rb * math.tan(alpha) ** 2 * rb / (dist * dist * math.sin(alpha))
+        d_dist = np.array([-(x2 - x1 + self.d), -(y2 - y1), 0.0, x2 - x1 + self.d, y2 - y1, 0.0]) / dist
+        out: np.ndarray = grad + slope * d_dist
+        return out
+
+    def contact(self, q: np.ndarray, mesh: MeshTerms) -> float:
+        """The contact state (1 drive flank, 0 apart, -1 back flank) with backlash."""
+        k, ke = mesh
+        delta = self.delta(q)
+        if k * delta - ke > 0.0:
+            return 1.0
+        return -1.0 if delta < -self.backlash_width(q) else 0.0
 
     def contact_ratio(self, q: np.ndarray) -> float:
         """Eq. 6 with the current d' and α (new model) or d and α0."""
@@ -197,22 +251,31 @@ class ReferenceModel:
 
     def mesh_force(self, q: np.ndarray, v: np.ndarray, mesh: MeshTerms) -> float:
         """F = k_m δ - k_e + c_m δ̇ (N); with backlash compressive only, on the drive flank
-        while k_m δ > k_e and on the back flank beyond δ = -b (docs/faults.md)."""
+        while k_m δ > k_e and on the back flank beyond δ = -b(d'), with the rate along its
+        gradient (docs/faults.md)."""
         k, ke = mesh
         delta = self.delta(q)
         damping = self.p.mesh.damping * float(self.gradient(q) @ v)
         if self.backlash is None:
             return k * delta - ke + damping
-        if k * delta - ke > 0.0:
+        state = self.contact(q, mesh)
+        if state == 1.0:
             return max(k * delta - ke + damping, 0.0)
-        if delta < -self.backlash:
-            return min(k * (delta + self.backlash) + damping, 0.0)
+        if state == -1.0:
+            back_damping = self.p.mesh.damping * float(self.back_gradient(q) @ v)
+            return min(k * (delta + self.backlash_width(q)) + back_damping, 0.0)
         return 0.0
+
+    def mesh_gradient(self, q: np.ndarray, mesh: MeshTerms) -> np.ndarray:
+        """The gradient the mesh force acts along: ∂δ/∂q, or the back flank's in contact."""
+        if self.backlash is not None and self.contact(q, mesh) == -1.0:
+            return self.back_gradient(q)
+        return self.gradient(q)
 
     def internal_force(self, q: np.ndarray, v: np.ndarray, mesh: MeshTerms) -> np.ndarray:
         """N(q, q̇) of eq. 28 (bearing, centrifugal, damping and mesh terms)."""
         pin, gear = self.p.pinion, self.p.gear
-        n = self.mesh_force(q, v, mesh) * self.gradient(q)
+        n = self.mesh_force(q, v, mesh) * self.mesh_gradient(q, mesh)
         for base, body, eps in ((0, pin, self.e1), (3, gear, self.e2)):
             th, om = q[base + 2], v[base + 2]
             n[base] += -body.mass * eps * om * om * math.cos(th) + body.radial_damping * v[base]

@@ -262,7 +262,8 @@ class Backlash:
         "", "contact loss: no tensile mesh force, back-flank contact beyond the backlash", "bool", default=False
     )
     width: float = param(
-        "m", "circumferential backlash along the line of action", "nonnegative", default=1.0e-4, maximum=1e-2
+        "m", "backlash along the line of action at the nominal centre distance (it follows the centre "
+        "distance through the involute geometry)", "nonnegative", default=1.0e-4, maximum=1e-2
     )
 
 
