@@ -43,10 +43,13 @@
   <exec_depend>python3-dask</exec_depend>
   <exec_depend>python3-distributed-pip</exec_depend>
   <exec_depend>python3-fsspec-pip</exec_depend>
+  <exec_depend>python3-pandas</exec_depend>
+  <exec_depend>python3-pyarrow-pip</exec_depend>
+  <exec_depend>python3-h5py</exec_depend>
 
   <!-- the tests (setup.py's test extra): pytest tiers, the linters as a ROS package runs them
        (the pytest "linter" marker), the independent MCAP decoder, the S3 stand-in, the browser
-       driver, colcon itself -->
+       driver, colcon itself, DuckDB over the exported Parquet -->
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-mypy</test_depend>
   <test_depend>python3-ruff-pip</test_depend>
@@ -56,6 +59,7 @@
   <test_depend>python3-playwright-pip</test_depend>
   <test_depend>python3-pil</test_depend>
   <test_depend>python3-colcon-common-extensions</test_depend>
+  <test_depend>python3-duckdb-pip</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

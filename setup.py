@@ -40,6 +40,7 @@ setup(
             "pytest>=8", "mypy>=1.10", "ruff>=0.17", "mcap-ros2-support>=0.5", "moto[server]>=5", "s3fs>=2024.1",
             "playwright>=1.40",  # drives Debian's Chromium in the web viewer test (test_viewer_web.py)
             "colcon-common-extensions>=0.3",  # test_colcon.py builds and tests the package as a ROS user does
+            "duckdb>=1.0",  # queries the exported Parquet as a user would (test_catalogue.py)
         ],
         # ROS 2 Jazzy from its Python wheels (CPython 3.10-3.13, manylinux x86_64): rclpy on
         # Fast DDS and the message packages the rig uses. colcon users get them from rosdep.
@@ -54,6 +55,8 @@ setup(
             "ros-jazzy-ament-package",  # colcon's ament_python build (test_colcon.py)
         ],
         "dask": ["dask[distributed]>=2024.1", "fsspec>=2024.1"],
+        # the sweep catalogue (pandas) and its Parquet and HDF5 export (recording/catalogue.py, tabular.py)
+        "datasets": ["pandas>=2", "pyarrow>=15", "h5py>=3.10"],
     },
     zip_safe=True,
     entry_points={

@@ -9,7 +9,7 @@ VENV="${GEAR_RIG_VENV:-$ROOT/.venv}"
 PY="${PYTHON:-python3}"
 STAMP="$VENV/.installed"
 WANT="$(cat "$ROOT/setup.py" "$ROOT/scripts/constraints.txt" "$ROOT/scripts/_venv.sh" | sha256sum | cut -c1-16)"
-EXTRAS="dds,viewer,plots,test,dask"
+EXTRAS="dds,viewer,plots,test,dask,datasets"
 # pip, quiet; a machine whose pip configuration names package folders that do not exist makes
 # pip warn about each one for every package: those lines say nothing about this project.
 # setuptools' editable-install notice is silenced the same way.

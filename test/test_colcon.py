@@ -28,7 +28,8 @@ ROSDEP_KEYS = {
     "pytest": "python3-pytest", "mypy": "python3-mypy", "ruff": "python3-ruff-pip", "setuptools": "python3-setuptools",
     "mcap_ros2": "python3-mcap-ros2-support-pip", "moto": "python3-moto-pip", "s3fs": "python3-s3fs-pip",
     "playwright": "python3-playwright-pip", "colcon_core": "python3-colcon-common-extensions",
-    "PIL": "python3-pil",
+    "PIL": "python3-pil", "pandas": "python3-pandas", "pyarrow": "python3-pyarrow-pip", "h5py": "python3-h5py",
+    "duckdb": "python3-duckdb-pip",
 }
 #: Run as tools by the tests (``python -m ...``), not imported.
 TEST_TOOLS = {"mypy", "ruff", "colcon_core", "moto"}  # moto: its S3 server process

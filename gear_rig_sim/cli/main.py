@@ -18,10 +18,10 @@ from gear_rig_sim.cli.options import PROG, OneLineParser, dispatch, split_ros_ar
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand (their modules imported here: importing this
     one stays light, so that even a Ctrl-C while it loads is answered by :func:`main`)."""
-    from gear_rig_sim.cli import datasets, reproduce, run, simulate, sweep
+    from gear_rig_sim.cli import datasets, export, reproduce, run, simulate, sweep
 
     parser = OneLineParser(
-        prog=PROG, description="Virtual spur gear test rig: simulate, run live, sweep, reproduce the paper."
+        prog=PROG, description="Virtual spur gear test rig: simulate, run live, sweep, export, reproduce the paper."
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -30,6 +30,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_parser(sub)
     reproduce.add_parser(sub)
     datasets.add_parser(sub)
+    export.add_parser(sub)
     return parser
 
 
