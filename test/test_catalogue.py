@@ -167,7 +167,7 @@ def test_hdf5_reads_back_equal_to_the_recordings(
     import h5py
 
     out = tmp_path / "sweep.h5"
-    done = _export(cli, sweep_dir, out, "--format", "hdf5")
+    done = _export(cli, sweep_dir, out, "--format", "hdf5", "--gzip", "4")
     assert done.returncode == 0, done.stderr
     with h5py.File(out, "r") as h5:
         assert sorted(h5["runs"]) == sorted(RUNS)
@@ -178,7 +178,7 @@ def test_hdf5_reads_back_equal_to_the_recordings(
             for i, channel in enumerate(channels):
                 np.testing.assert_array_equal(data[:, i], ds[channel])
             assert {k: data.attrs[k] for k in ds.labels} == ds.labels
-            assert data.attrs["sample_rate"] == 5000.0
+            assert data.attrs["sample_rate"] == 5000.0 and data.compression == "gzip"
 
 
 def test_damaged_and_foreign_files_are_reported_not_data(
@@ -214,8 +214,10 @@ def test_damaged_and_foreign_files_are_reported_not_data(
         (["--format", "parquet", "--out", "{tmp}/x.parquet", "--channels", "accel_q"], ["--channels", "accel_q"]),
         (["--format", "hdf5", "--out", "{tmp}/x.h5", "--window", "4", "2"], ["--window", "parquet only"]),
         (["--format", "parquet", "--out", "{tmp}/none/x.parquet"], ["does not exist"]),
+        (["--format", "parquet", "--out", "{tmp}/x.parquet", "--gzip", "3"], ["--gzip", "hdf5 only"]),
+        (["--format", "hdf5", "--out", "{tmp}/x.h5", "--gzip", "10"], ["--gzip", "0 to 9"]),
     ],
-    ids=["suffix", "exists", "channel", "window-hdf5", "no-folder"],
+    ids=["suffix", "exists", "channel", "window-hdf5", "no-folder", "gzip-parquet", "gzip-level"],
 )
 def test_a_bad_export_is_refused_before_anything_is_written(
     cli: Callable[..., Done], sweep_dir: Path, tmp_path: Path, more: list[str], parts: list[str]

@@ -23,6 +23,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     cmd.add_argument("--channels", help="comma-separated channels (default: every channel the runs share)")
     cmd.add_argument("--window", nargs=2, type=int, metavar=("LENGTH", "HOP"),
                      help="parquet: one row per window of LENGTH samples, HOP apart (default: one row per sample)")
+    cmd.add_argument("--gzip", type=int, default=0, metavar="LEVEL",
+                     help="hdf5: gzip level 1-9 (default 0: uncompressed, several times faster)")
     cmd.add_argument("--overwrite", action="store_true", help="replace --out if it exists")
     cmd.add_argument("--storage-option", dest="storage_options", action="append", default=[], metavar="KEY=VALUE",
                      help="fsspec option of a URL sweep (repeatable), e.g. endpoint_url=http://127.0.0.1:9000")
@@ -40,6 +42,8 @@ def export_command(args: argparse.Namespace) -> int:
     window = tuple(args.window) if args.window else None
     if window is not None and (args.format != "parquet" or min(window) < 1):
         raise ConfigError("--window", "LENGTH and HOP must be at least 1, and windows go to parquet only")
+    if not 0 <= args.gzip <= 9 or (args.gzip and args.format != "hdf5"):
+        raise ConfigError("--gzip", f"a level from 0 to 9, for hdf5 only (got {args.gzip} for {args.format})")
     missing = [name for name in NEEDS[args.format] if importlib.util.find_spec(name) is None]
     if missing:
         raise ConfigError("--format", f"{args.format} needs {missing[0]} (pip install 'gear_rig_sim[datasets]')")
@@ -65,7 +69,7 @@ def export_command(args: argparse.Namespace) -> int:
             rows = tabular.write_parquet(sweep, args.out, chosen, window, bar)
             what = f"{rows} {'windows' if window else 'samples'}"
         else:
-            what = f"{tabular.write_hdf5(sweep, args.out, chosen, bar)} samples"
+            what = f"{tabular.write_hdf5(sweep, args.out, chosen, bar, args.gzip)} samples"
     print(f"{what} of {len(sweep.runs)} runs ({len(chosen)} channels) written to {args.out}")
     return 0
 

@@ -46,7 +46,7 @@ SEVERITY = "fault_severity"
 #: The table's columns of the parameters that vary (labels keep their own names).
 PARAMETER_PREFIX = "param."
 #: Samples read from a recording at a time (memory stays bounded by this, not by a run).
-BLOCK_SAMPLES = 65536
+BLOCK_SAMPLES = 16384
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,8 @@ column per label) or, with ``window=(length, hop)``, one row per window (``run``
 ``severity``, each channel a list of ``length`` values, the labels): readable by pyarrow,
 pandas and DuckDB (``SELECT fault, count(*) FROM 'sweep.parquet' GROUP BY fault``).
 
-HDF5 (h5py): one dataset per run, ``/runs/<name>``, shape (samples, channels), float64, with
+HDF5 (h5py): one dataset per run, ``/runs/<name>``, shape (samples, channels), float64 (chunked;
+uncompressed unless a gzip level is given), with
 the channel names (attribute ``channels``), every label (its own attribute), the sample rate
 (``sample_rate``, Hz) and the manifest file name as attributes.
 
@@ -102,7 +103,7 @@ def write_parquet(
         for run in sweep.runs.values():
             for columns, count, position in _parquet_batches(sweep, run, channels, window):
                 for k in labels:
-                    columns[k] = pa.array([run.labels.get(k)] * count, pa.string())
+                    columns[k] = pa.repeat(pa.scalar(run.labels.get(k), pa.string()), count)
                 writer.write_table(pa.Table.from_pydict(columns, schema=schema))
                 rows += count
                 shown(finished + position)
@@ -133,7 +134,7 @@ def _parquet_batches(
         start = 0
         for block in run.dataset.iter_blocks(BLOCK_SAMPLES):
             count = len(next(iter(block.values())))
-            columns: dict[str, Any] = {"run": pa.array([run.name] * count, pa.string()),
+            columns: dict[str, Any] = {"run": pa.repeat(pa.scalar(run.name, pa.string()), count),
                                        "sample": pa.array(np.arange(start, start + count), pa.int64())}
             columns.update({c: pa.array(block[c]) for c in channels})
             start += count
@@ -164,8 +165,11 @@ def _window_columns(batch: list[Window], channels: Sequence[str], length: int) -
     return columns
 
 
-def write_hdf5(sweep: Sweep, path: Path, channels: Sequence[str], progress: Progress | None = None) -> int:
-    """The runs as ``path`` (see the module); returns the samples written per channel."""
+def write_hdf5(
+    sweep: Sweep, path: Path, channels: Sequence[str], progress: Progress | None = None, gzip: int = 0
+) -> int:
+    """The runs as ``path`` (see the module), gzip-compressed at level ``gzip`` (0: none, the
+    fastest by far); returns the samples written per channel."""
     import h5py
 
     total, done = total_samples(sweep), 0
@@ -174,7 +178,8 @@ def write_hdf5(sweep: Sweep, path: Path, channels: Sequence[str], progress: Prog
         group = h5.create_group("runs")
         for run in sweep.runs.values():
             data = group.create_dataset(
-                run.name, shape=(run.samples, len(channels)), dtype="f8", compression="gzip", compression_opts=1,
+                run.name, shape=(run.samples, len(channels)), dtype="f8", compression="gzip" if gzip else None,
+                compression_opts=gzip or None,
                 chunks=(min(max(run.samples, 1), 16384), len(channels)) if channels else None,
             )
             data.attrs["channels"] = list(channels)
