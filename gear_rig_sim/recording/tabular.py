@@ -33,6 +33,8 @@ Progress = Callable[[int, int], None]
 RESERVED = ("run", "channels", "sample_rate", "file")
 SAMPLE_COLUMNS = ("sample",)
 WINDOW_COLUMNS = ("offset", "severity")
+#: Samples per Parquet row group of a per-sample export.
+ROW_GROUP = 131072
 FORMATS = {"parquet": (".parquet",), "hdf5": (".h5", ".hdf5")}
 
 
@@ -99,7 +101,9 @@ def write_parquet(
     schema = pa.schema([*head, *values, *label_fields])
     total, finished, rows = total_samples(sweep), 0, 0
     shown = _Shown(progress, total)
-    with atomic_path(path) as tmp, pq.ParquetWriter(tmp, schema, compression="zstd") as writer:
+    with atomic_path(path) as tmp, pq.ParquetWriter(
+        tmp, schema, compression="zstd", use_dictionary=["run", *labels]  # on the floats it costs 5x, gains little
+    ) as writer:
         for run in sweep.runs.values():
             for columns, count, position in _parquet_batches(sweep, run, channels, window):
                 for k in labels:
@@ -132,7 +136,7 @@ def _parquet_batches(
 
     if window is None:
         start = 0
-        for block in run.dataset.iter_blocks(BLOCK_SAMPLES):
+        for block in run.dataset.iter_blocks(ROW_GROUP):
             count = len(next(iter(block.values())))
             columns: dict[str, Any] = {"run": pa.repeat(pa.scalar(run.name, pa.string()), count),
                                        "sample": pa.array(np.arange(start, start + count), pa.int64())}
@@ -144,7 +148,7 @@ def _parquet_batches(
     batch: list[Window] = []
     for item in sweep.windows(channels, length, hop, runs=[run.name]):
         batch.append(item)
-        if len(batch) * length >= BLOCK_SAMPLES:
+        if len(batch) * length >= ROW_GROUP:
             yield _window_columns(batch, channels, length), len(batch), item.offset + length
             batch = []
     if batch:
