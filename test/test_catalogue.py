@@ -156,7 +156,7 @@ def test_parquet_windows_equal_the_catalogues_windows(
         windows = list(sweep.windows(["accel_x"], 40, 25))
     assert len(rows) == len(windows) == 4 * ((150 - 40) // 25 + 1)
     for row, w in zip(rows, windows, strict=True):
-        assert (row["run"], row["offset"], row["severity"], row["fault"]) == (w.run, w.offset, w.severity,
+        assert (row["run"], row["offset"], row["window_severity"], row["fault"]) == (w.run, w.offset, w.severity,
                                                                               w.labels["fault"])
         np.testing.assert_array_equal(np.array(row["accel_x"]), w.data[0])
 
@@ -227,6 +227,17 @@ def test_a_bad_export_is_refused_before_anything_is_written(
     refused(cli("export", str(sweep_dir), "--quiet", *args), 2, *parts)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["exists.h5"]
     assert (tmp_path / "exists.h5").read_bytes() == b"keep"
+
+
+def test_a_label_named_like_a_column_is_refused(cli: Callable[..., Done], tmp_path: Path) -> None:
+    scenario = tmp_path / "clash.yaml"
+    scenario.write_text("name: clash\nduration: 0.005\nset: {output.sample_rate: 5000.0}\nlabels: {offset: '0 mm'}\n")
+    assert run_sweep(scenario, tmp_path / "out", workers=1, progress=None).ok
+    out = tmp_path / "x.parquet"
+    refused(_export(cli, tmp_path / "out", out, "--format", "parquet", "--window", "8", "4"), 2, "label 'offset'",
+            "column")
+    assert not out.exists() and not list(tmp_path.glob(".*.part"))
+    assert _export(cli, tmp_path / "out", out, "--format", "parquet").returncode == 0  # per sample: no such column
 
 
 def test_a_folder_without_a_manifest_is_refused(cli: Callable[..., Done], tmp_path: Path) -> None:

@@ -2,8 +2,8 @@
 
 Parquet (pyarrow, zstd): one row per sample (``run``, ``sample`` index, the channels, one
 column per label) or, with ``window=(length, hop)``, one row per window (``run``, ``offset``,
-``severity``, each channel a list of ``length`` values, the labels): readable by pyarrow,
-pandas and DuckDB (``SELECT fault, count(*) FROM 'sweep.parquet' GROUP BY fault``).
+``window_severity`` (the window's severity), each channel a list of ``length`` values, the
+labels): readable by pyarrow, pandas and DuckDB (``SELECT fault, count(*) FROM 'sweep.parquet' GROUP BY fault``).
 
 HDF5 (h5py): one dataset per run, ``/runs/<name>``, shape (samples, channels), float64 (chunked;
 uncompressed unless a gzip level is given), with
@@ -32,7 +32,7 @@ Progress = Callable[[int, int], None]
 #: Names the exporters use themselves, beside the channels (Parquet columns, HDF5 attributes).
 RESERVED = ("run", "channels", "sample_rate", "file")
 SAMPLE_COLUMNS = ("sample",)
-WINDOW_COLUMNS = ("offset", "severity")
+WINDOW_COLUMNS = ("offset", "window_severity")
 #: Samples per Parquet row group of a per-sample export.
 ROW_GROUP = 131072
 FORMATS = {"parquet": (".parquet",), "hdf5": (".h5", ".hdf5")}
@@ -96,7 +96,8 @@ def write_parquet(
         head = [pa.field("run", pa.string()), pa.field("sample", pa.int64())]
         values = [pa.field(c, pa.float64()) for c in channels]
     else:
-        head = [pa.field("run", pa.string()), pa.field("offset", pa.int64()), pa.field("severity", pa.float64())]
+        head = [pa.field("run", pa.string()), pa.field("offset", pa.int64()),
+                pa.field("window_severity", pa.float64())]
         values = [pa.field(c, pa.list_(pa.float64(), window[0])) for c in channels]
     schema = pa.schema([*head, *values, *label_fields])
     total, finished, rows = total_samples(sweep), 0, 0
@@ -161,7 +162,7 @@ def _window_columns(batch: list[Window], channels: Sequence[str], length: int) -
     columns: dict[str, Any] = {
         "run": pa.array([w.run for w in batch], pa.string()),
         "offset": pa.array([w.offset for w in batch], pa.int64()),
-        "severity": pa.array([w.severity for w in batch], pa.float64()),
+        "window_severity": pa.array([w.severity for w in batch], pa.float64()),
     }
     for i, c in enumerate(channels):
         flat = pa.array(np.concatenate([w.data[i] for w in batch]) if batch else np.empty(0))
