@@ -90,13 +90,14 @@ def main() -> None:
                                                    workers=2, progress=None))
             assert result.ok
             print(f"sweep: {len(result.rows)} runs of {args.seconds} s recorded in {made:.1f} s")
-        open_peak, sweep = peak(lambda: open_sweep(folder))
+        open_s, (open_peak, sweep) = timed(lambda: peak(lambda: open_sweep(folder)))
         with sweep:
             samples = tabular.total_samples(sweep)
             channels = tabular.channels_of(sweep, None)
             size = samples * len(channels) * 8 / MIB
             print(f"sweep: {len(sweep.runs)} runs, {samples} samples x {len(channels)} channels "
-                  f"({size:.0f} MiB as float64); catalogue opened with a peak heap of {open_peak:.1f} MiB")
+                  f"({size:.0f} MiB as float64); catalogue opened (every file verified) in {open_s:.1f} s, "
+                  f"peak heap {open_peak:.1f} MiB")
 
             def load_all() -> int:
                 kept = [dataset.load(run.dataset.path) for run in sweep.runs.values()]  # as a user would keep them

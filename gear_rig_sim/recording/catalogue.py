@@ -289,11 +289,11 @@ def open_sweep(target: str | Path, storage_options: Mapping[str, Any] | None = N
                 continue
             if scratch is not None:
                 _download(location, file, Path(scratch.name) / file)
-            why = _verify(local, row, file, CONFIG_KEY, check_file)
-            if why:
-                sweep.statuses[name], sweep.problems[name] = _status(why), f"{location.url(file)} is {why}"
+            found = _verify(local, row, file, CONFIG_KEY, check_file)
+            if isinstance(found, str):
+                sweep.statuses[name], sweep.problems[name] = _status(found), f"{location.url(file)} is {found}"
                 continue
-            sweep.runs[name] = Run(name, file, load(local.folder / file, lazy=True), row)
+            sweep.runs[name] = Run(name, file, found, row)
             sweep.statuses[name] = "ok"
         listed = {str(r.get("file") or "") for r in rows}
         for file, kind in sorted(entries.items()):
@@ -306,21 +306,23 @@ def open_sweep(target: str | Path, storage_options: Mapping[str, Any] | None = N
     return sweep
 
 
-def _verify(local: Location, row: Row, file: str, config_key: str, check_file: Any) -> str:
-    """Why the run's file (in a local folder) is not its sound recording; "" if it is."""
+def _verify(local: Location, row: Row, file: str, config_key: str, check_file: Any) -> Dataset | str:
+    """The run's file (in a local folder), lazily loaded, once verified as its sound
+    recording; or why it is not."""
     from gear_rig_sim.errors import DatasetError
 
+    path = local.folder / file
     try:
-        config = load(local.folder / file, lazy=True).info.get(config_key, "")
+        found = load(path, lazy=True)
     except DatasetError as exc:
-        return f"damaged ({str(exc).removeprefix(f'{local.folder / file}: ')})"
-    spec = _spec(row, config)
+        return f"damaged ({str(exc).removeprefix(f'{path}: ')})"
+    spec = _spec(row, found.info.get(config_key, ""))
     if spec.key != row.get("key"):
         return "another run's recording (its settings are not those of its manifest row)"
     if spec.file != file:
         return f"another run's file (the manifest names {file} for run {spec.name})"
-    found, why = check_file(local, spec, row)
-    return "" if found is not None else str(why)
+    verified, why = check_file(local, spec, row)
+    return found if verified is not None else str(why)
 
 
 def _download(location: Location, name: str, local: Path) -> None:
