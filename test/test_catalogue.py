@@ -3,6 +3,7 @@ and HDF5 exports (``gear-rig-sim export``), read back by pyarrow, pandas, DuckDB
 
 from __future__ import annotations
 
+import json
 import shutil
 import textwrap
 from collections.abc import Callable
@@ -14,6 +15,7 @@ import pytest
 from cli_helpers import Done, refused
 from test_sweep_faults import moto, s3  # noqa: F401 - the S3 stand-in's fixtures
 
+from gear_rig_sim.errors import ConfigError
 from gear_rig_sim.recording import catalogue, dataset
 from gear_rig_sim.recording.catalogue import open_sweep
 from gear_rig_sim.sweeps.sweep import run_sweep
@@ -204,6 +206,24 @@ def test_damaged_and_foreign_files_are_reported_not_data(
     done = _export(cli, out, tmp_path / "left.parquet", "--format", "parquet")
     assert done.returncode == 0 and "150 samples of 1 runs" in done.stdout
     assert done.stderr.count("left out") == 4 and "Traceback" not in done.stderr
+
+
+def test_the_manifest_is_read_as_a_resume_reads_it(sweep_dir: Path, tmp_path: Path) -> None:
+    """A run the manifest still has pending whose file is sound (the sweep stopped before it
+    wrote the row) is data with the file's sample count; a row that does not read as a run's
+    makes its file unverified, never a traceback."""
+    out = _copy(sweep_dir, tmp_path)
+    rows = json.loads((out / "manifest.json").read_text())
+    rows[0].update(status="pending", samples=0)
+    rows[1].update(overrides=[1, 2])
+    (out / "manifest.json").write_text(json.dumps(rows))
+    with open_sweep(out) as sweep:
+        assert sweep.statuses[RUNS[0]] == "ok" and sweep.runs[RUNS[0]].samples == 150
+        assert sweep.statuses[RUNS[1]] == "unverified" and "manifest row" in sweep.problems[RUNS[1]]
+        assert sweep.count_windows(150, 1) == 3
+    (out / "manifest.json").write_text("[{")
+    with pytest.raises(ConfigError, match="is not JSON"):
+        open_sweep(out)
 
 
 @pytest.mark.parametrize(

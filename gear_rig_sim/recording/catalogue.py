@@ -56,7 +56,7 @@ class Run:
     name: str
     file: str
     dataset: Dataset  #: lazily read (:func:`gear_rig_sim.recording.dataset.load`)
-    row: Mapping[str, Any]  #: the manifest row
+    row: Mapping[str, Any]  #: the manifest row, as the check gives it (samples: the file's)
 
     @property
     def labels(self) -> dict[str, str]:
@@ -146,7 +146,7 @@ class Sweep:
             for key in varying:
                 record[PARAMETER_PREFIX + key] = run.dataset.parameters.get(key) if run else None
             record["sample_rate"] = run.sample_rate if run else math.nan
-            record["duration"] = float(row["duration"]) if run else math.nan
+            record["duration"] = float(run.row["duration"]) if run else math.nan
             record["samples"] = run.samples if run else 0
             record["events"] = run.events if run else []
             records.append(record)
@@ -293,7 +293,7 @@ def open_sweep(target: str | Path, storage_options: Mapping[str, Any] | None = N
             if isinstance(found, str):
                 sweep.statuses[name], sweep.problems[name] = _status(found), f"{location.url(file)} is {found}"
                 continue
-            sweep.runs[name] = Run(name, file, found, row)
+            sweep.runs[name] = Run(name, file, *found)
             sweep.statuses[name] = "ok"
         listed = {str(r.get("file") or "") for r in rows}
         for file, kind in sorted(entries.items()):
@@ -306,9 +306,9 @@ def open_sweep(target: str | Path, storage_options: Mapping[str, Any] | None = N
     return sweep
 
 
-def _verify(local: Location, row: Row, file: str, config_key: str, check_file: Any) -> Dataset | str:
-    """The run's file (in a local folder), lazily loaded, once verified as its sound
-    recording; or why it is not."""
+def _verify(local: Location, row: Row, file: str, config_key: str, check_file: Any) -> tuple[Dataset, Row] | str:
+    """The run's file (in a local folder), lazily loaded, and its row as the check gives it
+    (the file's sample count), once verified as its sound recording; or why it is not."""
     from gear_rig_sim.errors import DatasetError
 
     path = local.folder / file
@@ -316,13 +316,16 @@ def _verify(local: Location, row: Row, file: str, config_key: str, check_file: A
         found = load(path, lazy=True)
     except DatasetError as exc:
         return f"damaged ({str(exc).removeprefix(f'{path}: ')})"
-    spec = _spec(row, found.info.get(config_key, ""))
+    try:
+        spec = _spec(row, found.info.get(config_key, ""))
+    except (TypeError, ValueError):
+        return "unusable (its manifest row does not read as a run's: overrides, labels or duration)"
     if spec.key != row.get("key"):
         return "another run's recording (its settings are not those of its manifest row)"
     if spec.file != file:
         return f"another run's file (the manifest names {file} for run {spec.name})"
     verified, why = check_file(local, spec, row)
-    return found if verified is not None else str(why)
+    return (found, verified) if verified is not None else str(why)
 
 
 def _download(location: Location, name: str, local: Path) -> None:
