@@ -4,7 +4,9 @@ and HDF5 exports (``gear-rig-sim export``), read back by pyarrow, pandas, DuckDB
 from __future__ import annotations
 
 import json
+import os
 import shutil
+import signal
 import textwrap
 from collections.abc import Callable
 from pathlib import Path
@@ -247,6 +249,33 @@ def test_a_bad_export_is_refused_before_anything_is_written(
     refused(cli("export", str(sweep_dir), "--quiet", *args), 2, *parts)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["exists.h5"]
     assert (tmp_path / "exists.h5").read_bytes() == b"keep"
+
+
+@pytest.mark.parametrize("fmt", ["parquet", "hdf5"])
+def test_a_stopped_export_leaves_nothing(
+    cli: Callable[..., Done], sweep_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, fmt: str
+) -> None:
+    """SIGTERM in the middle (after the first block written) ends it as Ctrl-C does: status 130,
+    no file under the final name, no temporary file beside it."""
+    blocks = dataset.Dataset.iter_blocks
+    seen = []
+
+    def stopped(self: dataset.Dataset, max_samples: int = 65536) -> Any:
+        for block in blocks(self, max_samples):
+            yield block
+            seen.append(1)
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    def opened(*args: Any) -> catalogue.Sweep:
+        sweep = open_sweep(*args)  # every file verified: the writing starts
+        monkeypatch.setattr(dataset.Dataset, "iter_blocks", stopped)
+        return sweep
+
+    monkeypatch.setattr(catalogue, "open_sweep", opened)
+    out = tmp_path / ("x.parquet" if fmt == "parquet" else "x.h5")
+    done = _export(cli, sweep_dir, out, "--format", fmt)
+    assert done.returncode == 130 and "interrupted" in done.stderr and seen
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_a_label_named_like_a_column_is_refused(cli: Callable[..., Done], tmp_path: Path) -> None:

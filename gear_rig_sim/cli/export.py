@@ -6,6 +6,7 @@ import argparse
 import importlib.util
 import sys
 from pathlib import Path
+from typing import Any
 
 from gear_rig_sim.cli.options import PROG
 from gear_rig_sim.errors import ConfigError
@@ -39,7 +40,7 @@ def export_command(args: argparse.Namespace) -> int:
     from gear_rig_sim.recording import tabular
 
     check_output(args.out, args.overwrite, suffixes=tabular.FORMATS[args.format])
-    window = tuple(args.window) if args.window else None
+    window = (args.window[0], args.window[1]) if args.window else None
     if window is not None and (args.format != "parquet" or min(window) < 1):
         raise ConfigError("--window", "LENGTH and HOP must be at least 1, and windows go to parquet only")
     if not 0 <= args.gzip <= 9 or (args.gzip and args.format != "hdf5"):
@@ -50,11 +51,25 @@ def export_command(args: argparse.Namespace) -> int:
     channels = [c.strip() for c in args.channels.split(",") if c.strip()] if args.channels else None
     if args.channels is not None and not channels:
         raise ConfigError("--channels", "names no channel")
-    from gear_rig_sim.progress import ProgressBar
-    from gear_rig_sim.recording.catalogue import open_sweep
+    from gear_rig_sim.interrupts import interrupt, stop_on_signals
     from gear_rig_sim.sweeps.storage import parse_storage_options
 
-    with open_sweep(args.sweep, parse_storage_options(args.storage_options)) as sweep:
+    options = parse_storage_options(args.storage_options)
+    # SIGTERM and SIGHUP stop it as Ctrl-C does: the temporary file and downloads removed, status 130
+    with stop_on_signals(interrupt):
+        _export(args, options, channels, window)
+    return 0
+
+
+def _export(
+    args: argparse.Namespace, options: dict[str, Any], channels: list[str] | None, window: tuple[int, int] | None
+) -> None:
+    """Open the catalogue and write the file (the arguments checked)."""
+    from gear_rig_sim.progress import ProgressBar
+    from gear_rig_sim.recording import tabular
+    from gear_rig_sim.recording.catalogue import open_sweep
+
+    with open_sweep(args.sweep, options) as sweep:
         if not sweep.runs:
             raise ConfigError(args.sweep, "no run of the sweep is data: " + "; ".join(sweep.problems.values()))
         try:
@@ -71,7 +86,6 @@ def export_command(args: argparse.Namespace) -> int:
         else:
             what = f"{tabular.write_hdf5(sweep, args.out, chosen, bar, args.gzip)} samples"
     print(f"{what} of {len(sweep.runs)} runs ({len(chosen)} channels) written to {args.out}")
-    return 0
 
 
 __all__ = ["add_parser", "export_command"]
