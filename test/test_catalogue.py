@@ -78,6 +78,8 @@ def test_the_catalogue_has_one_row_per_run_with_every_label(
     assert list(table["sample_rate"]) == [5000.0] * 4 and list(table["duration"]) == [0.03] * 4
     assert list(table["samples"]) == [len(recordings[n]) for n in RUNS] == [150] * 4
     assert all(events == recordings[n].events for n, events in zip(RUNS, table["events"], strict=True))
+    with open_sweep(f"file://{sweep_dir}") as url:  # read in place, as the folder
+        assert url.table.drop(columns="events").equals(table.drop(columns="events"))
 
 
 @pytest.mark.parametrize("block", [7, 65536])  # windows across the file's blocks, and within one

@@ -38,7 +38,7 @@ from gear_rig_sim.recording.dataset import Dataset, load
 if TYPE_CHECKING:
     import pandas
 
-    from gear_rig_sim.sweeps.runs import Row
+    from gear_rig_sim.sweeps.runs import Row, RunSpec
     from gear_rig_sim.sweeps.storage import Location
 
 #: The channel that holds the fault's severity in force, sample by sample.
@@ -246,7 +246,7 @@ def _manifest(location: Location) -> list[Row]:
     return list(previous_rows(location, first).values())
 
 
-def _spec(row: Row, config_file: str) -> Any:
+def _spec(row: Row, config_file: str) -> RunSpec:
     """The run's spec from its manifest row, with the base file its recording names."""
     from gear_rig_sim.sweeps.runs import RunSpec
 
@@ -274,10 +274,14 @@ def open_sweep(target: str | Path, storage_options: Mapping[str, Any] | None = N
     location = Location.of(target, storage_options)
     rows = _manifest(location)
     entries = location.entries()
-    scratch = tempfile.TemporaryDirectory(prefix="gear_rig_sim-sweep-") if location.local_folder is None else None
+    folder = location.local_folder  # a plain path's, or a file:// URL's: read in place
+    scratch = None
+    if folder is None:  # another URL's files are downloaded here
+        scratch = tempfile.TemporaryDirectory(prefix="gear_rig_sim-sweep-")
+        folder = Path(scratch.name)
     sweep = Sweep(str(target), {}, {}, {}, rows, scratch)
+    local = Location.of(folder)
     try:
-        local = location if scratch is None else Location.of(scratch.name)
         for row in rows:
             name, file = str(row["name"]), str(row.get("file") or f"{row['name']}.mcap")
             kind = entries.get(file)
@@ -288,7 +292,7 @@ def open_sweep(target: str | Path, storage_options: Mapping[str, Any] | None = N
                     f" (the run is {status}: {row.get('message') or 'no message'})" if status != "missing" else "")
                 continue
             if scratch is not None:
-                _download(location, file, Path(scratch.name) / file)
+                _download(location, file, folder / file)
             found = _verify(local, row, file, CONFIG_KEY, check_file)
             if isinstance(found, str):
                 sweep.statuses[name], sweep.problems[name] = _status(found), f"{location.url(file)} is {found}"
