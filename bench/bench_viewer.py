@@ -10,6 +10,8 @@ Usage: ``python bench/bench_viewer.py [--duration S] [--block N] [--display-rate
    medians) is the overhead. Target: under 1.20 at the default display rate.
 2. Sink alone: pre-computed blocks pushed through the sink, in samples/s, and its CPU time
    against the simulator's (the overhead without the interleaving, less sensitive to load).
+   The diagnosis views' share of it (thread CPU time of their computing and logging on the
+   sink's worker, per simulated second: the share of a core at real time; target 5 %).
 3. Live rig: 2 s of ticks of 1/rig.tick_rate s of simulated time (advance, then write; no
    sleeping), without and with the viewer; the mean tick cost against its wall-clock budget
    says whether ``run`` keeps real time (the rig's pacing absorbs single slow ticks).
@@ -90,6 +92,8 @@ def main(argv: list[str] | None = None) -> int:
         blocks = [sim.advance(n) for n in sizes]
         throughput = []
         sink_cpu = []
+        diagnosis_cpu = []
+        dropped = 0
         for _ in range(3):
             start = time.perf_counter()
             cpu = time.process_time()
@@ -99,6 +103,8 @@ def main(argv: list[str] | None = None) -> int:
             only.close()
             throughput.append(total / (time.perf_counter() - start))
             sink_cpu.append(time.process_time() - cpu)
+            diagnosis_cpu.append(only.diagnosis_cpu)
+            dropped += only.views_dropped
 
         tick_samples = int(round(params.output.sample_rate / params.rig.tick_rate))
         ticks = int(round(2.0 * params.rig.tick_rate))
@@ -140,6 +146,10 @@ def main(argv: list[str] | None = None) -> int:
           f"CPU {1e3 * min(sink_cpu) / args.duration:.1f} ms "
           f"per simulated second against the simulator's {1e3 * min(base_cpu) / args.duration:.1f} ms "
           f"(ratio {1 + min(sink_cpu) / min(base_cpu):.3f})")
+    share = min(diagnosis_cpu) / args.duration
+    print(f"diagnosis views (spectrum, spectrogram, TSA, indicators; {sink.diagnosis.updates} updates per run): "
+          f"CPU {1e3 * min(diagnosis_cpu) / args.duration:.1f} ms per simulated second, {share:.1%} of a core at "
+          f"real time ({'meets' if share <= 0.05 else 'misses'} the 5 % target); {dropped} updates dropped")
     for label, costs in tick_costs.items():
         print(f"live ticks {label} ({tick_samples} samples, budget {budget * 1e3:.1f} ms): "
               f"mean {costs.mean() * 1e3:.2f} ms, "

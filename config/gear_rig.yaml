@@ -98,3 +98,5 @@ gear_rig:
       tick_rate: 100.0             # Hz
       publish_rate: 100.0          # Hz
       publish_clock: true
+    viewer:
+      diagnosis_channel: accel_t   # the Rerun Diagnosis tab's channel: accel_t | accel_r | accel_x | accel_y | accel_housing_x | accel_housing_y

@@ -21,7 +21,7 @@ def test_the_document_states_what_the_code_defines() -> None:
 
 
 def test_a_stale_block_is_found(tmp_path: Path) -> None:
-    text = DOC.read_text(encoding="utf-8").replace("| `accel_t` |", "| `accel_tangential` |")
+    text = DOC.read_text(encoding="utf-8").replace("| `accel_t` |", "| `accel_tangential` |", 1)
     assert interfaces.stale_blocks(text) == ["channels"]
     copy = tmp_path / "interfaces.md"
     copy.write_text(text, encoding="utf-8")

@@ -199,6 +199,18 @@ def test_saved_blueprint_names_the_views_with_units(tmp_path: Path, run) -> None
         "Mesh deformation δ (m)",
         "Mesh stiffness k_m (N/m)",
         "Shaft speeds (rad/s)",
+        # the Diagnosis tab
+        "Spectrum of accel_t, whole revolutions (m/s², Hz)",
+        "At f_m, 2 f_m, 3 f_m and ± f_s (m/s², Hz)",
+        "Markers",
+        "Order spectrum of the TSA (m/s², shaft orders)",
+        "Spectrogram of accel_t (0 … 10000 Hz up, time →)",
+        "Synchronous average, one revolution (m/s², deg)",
+        "Residual: TSA without shaft and mesh orders (m/s², deg)",
+        "RMS of accel_t (m/s²)",
+        "FM4, NA4 (–)",
+        "Sideband energy ratio (–)",
+        "Fault events",
     }
 
 

@@ -72,7 +72,7 @@ def simulate(args: argparse.Namespace) -> int:
     if args.rerun:
         from gear_rig_sim.viewer.sink import RerunSink
 
-        viewer = RerunSink(params, args.rerun)
+        viewer = RerunSink(params, args.rerun, drop_views=False)  # a batch run: every diagnosis update
     if mcap:
         from gear_rig_sim.recording.batch import record_simulation
 

@@ -38,6 +38,7 @@ from gear_rig_sim.model.sections import (
     Sensor,
     Tooth,
     TorqueProfileSettings,
+    Viewer,
 )
 
 #: Parameters of the rig's structure that may change while the model runs
@@ -93,6 +94,7 @@ class Parameters:
     background: Background = section()
     profile: TorqueProfileSettings = section()
     tooth: Tooth = section()
+    viewer: Viewer = section()
 
     @property
     def decimation(self) -> int:

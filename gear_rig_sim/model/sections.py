@@ -30,6 +30,8 @@ TIME_LIMIT = 1e7
 LENGTH = (1e-4, 10.0)
 STIFFNESS = (1e2, 1e12)
 SIGN_CONVENTIONS = ("physical", "paper")
+#: The accelerometer channels the viewer's Diagnosis tab can analyse.
+DIAGNOSIS_CHANNELS = ("accel_t", "accel_r", "accel_x", "accel_y", "accel_housing_x", "accel_housing_y")
 
 
 _TABLE = "paper Table 1"
@@ -316,6 +318,16 @@ class TorqueProfileSettings:
 
 
 @dataclass(frozen=True)
+class Viewer:
+    """Settings of the Rerun viewer (gear_rig_sim.viewer)."""
+
+    diagnosis_channel: str = param(
+        "", "accelerometer channel of the Diagnosis tab's spectrum, spectrogram, TSA and indicators: "
+        + " | ".join(DIAGNOSIS_CHANNELS), "choice", default="accel_t", choices=DIAGNOSIS_CHANNELS,
+    )
+
+
+@dataclass(frozen=True)
 class Tooth:
     """Tooth face width and material for :mod:`gear_rig_sim.model.tooth_stiffness` (the module and
     pressure angle follow from the centre distance, tooth numbers and base radii)."""
@@ -335,9 +347,10 @@ class Tooth:
 
 
 __all__ = [
-    "BRAKE_LIMIT", "CRACK_FORMULATIONS", "DRIVE_MODES", "FAULT_TYPES", "FAULT_WHEELS", "GROWTH_TYPES",
+    "BRAKE_LIMIT", "CRACK_FORMULATIONS", "DIAGNOSIS_CHANNELS", "DRIVE_MODES", "FAULT_TYPES", "FAULT_WHEELS",
+    "GROWTH_TYPES",
     "INITIAL_STATES", "LENGTH", "MODELS", "PROFILE_ERROR_LIMIT", "PROFILE_TYPES", "SIGN_CONVENTIONS", "SPEED_LIMIT",
     "STIFFNESS", "TIME_LIMIT", "TORQUE_LIMIT",
     "Background", "Backlash", "Drive", "Fault", "GearBody", "Housing", "Initial", "Integrator", "Load", "Mesh",
-    "Output", "RigSettings", "Sensor", "Tooth", "TorqueProfileSettings",
+    "Output", "RigSettings", "Sensor", "Tooth", "TorqueProfileSettings", "Viewer",
 ]

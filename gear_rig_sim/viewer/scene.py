@@ -32,6 +32,8 @@ if TYPE_CHECKING:
     import rerun.blueprint as rrb
 
 TIMELINE = "sim_time"
+#: The blueprint's tabs, in order.
+TABS = ("Rig", "Diagnosis")
 #: Default width of the time-series plots around the time cursor, s.
 DEFAULT_PLOT_WINDOW = 0.2
 
@@ -143,9 +145,13 @@ def nanoseconds(t: np.ndarray) -> np.ndarray:
     return np.rint(t * 1e9).astype(np.int64).astype("timedelta64[ns]")
 
 
-def blueprint(params: Parameters, displacement_scale: float, plot_window: float = DEFAULT_PLOT_WINDOW) -> rrb.Blueprint:
-    """The default layout: the gear pair and a close-up of the mesh zone over the accelerometer
-    on the left; pressure angle, contact ratio, mesh deformation and stiffness, speeds on the right."""
+def blueprint(
+    params: Parameters, displacement_scale: float, plot_window: float = DEFAULT_PLOT_WINDOW, active_tab: str = "Rig"
+) -> rrb.Blueprint:
+    """The default layout, two tabs: "Rig", the gear pair and a close-up of the mesh zone over
+    the accelerometer on the left, pressure angle, contact ratio, mesh deformation and stiffness,
+    speeds on the right; "Diagnosis" (:func:`~gear_rig_sim.viewer.diagnosis_log.diagnosis_tab`),
+    shown first when ``active_tab`` names it."""
     import rerun.blueprint as rrb
 
     d = params.mesh.center_distance
@@ -179,21 +185,28 @@ def blueprint(params: Parameters, displacement_scale: float, plot_window: float 
         visual_bounds=rrb.VisualBounds2D(x_range=[pitch - zoom, pitch + zoom], y_range=[-0.8 * zoom, 0.8 * zoom]),
         background=(24, 24, 28),
     )
+    from gear_rig_sim.viewer.diagnosis_log import diagnosis_tab
+
     return rrb.Blueprint(
-        rrb.Horizontal(
-            rrb.Vertical(
-                rrb.Horizontal(gears, mesh, column_shares=[3, 2]),
-                plot("Accelerometer at the sensor radius (m/s²)", "series/accel"),
-                row_shares=[3, 2],
+        rrb.Tabs(
+            rrb.Horizontal(
+                rrb.Vertical(
+                    rrb.Horizontal(gears, mesh, column_shares=[3, 2]),
+                    plot("Accelerometer at the sensor radius (m/s²)", "series/accel"),
+                    row_shares=[3, 2],
+                ),
+                rrb.Vertical(
+                    plot("Pressure angle α (deg)", "series/pressure_angle"),
+                    plot("Contact ratio m_p (–)", "series/contact_ratio"),
+                    plot("Mesh deformation δ (m)", "series/mesh_deformation"),
+                    plot("Mesh stiffness k_m (N/m)", "series/mesh_stiffness"),
+                    plot("Shaft speeds (rad/s)", "series/speed"),
+                ),
+                column_shares=[3, 2],
+                name="Rig",
             ),
-            rrb.Vertical(
-                plot("Pressure angle α (deg)", "series/pressure_angle"),
-                plot("Contact ratio m_p (–)", "series/contact_ratio"),
-                plot("Mesh deformation δ (m)", "series/mesh_deformation"),
-                plot("Mesh stiffness k_m (N/m)", "series/mesh_stiffness"),
-                plot("Shaft speeds (rad/s)", "series/speed"),
-            ),
-            column_shares=[3, 2],
+            diagnosis_tab(params),
+            active_tab=TABS.index(active_tab),  # Rerun finds a container tab by its index only
         ),
         rrb.BlueprintPanel(expanded=False),
         rrb.SelectionPanel(expanded=False),
@@ -444,6 +457,7 @@ __all__ = [
     "STATE_COLORS",
     "STATE_TEXT",
     "STATUS",
+    "TABS",
     "TIMELINE",
     "TWO_PAIRS",
     "TWO_PAIR_COLOR",

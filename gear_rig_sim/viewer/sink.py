@@ -31,6 +31,7 @@ from gear_rig_sim.errors import GearRigError
 from gear_rig_sim.model.channels import INDEX
 from gear_rig_sim.model.params import Parameters
 from gear_rig_sim.viewer.decimation import bucket_extrema
+from gear_rig_sim.viewer.diagnosis_log import DiagnosisLog, Window
 from gear_rig_sim.viewer.modes import (
     DEFAULT_URL,
     FORMS,
@@ -65,6 +66,9 @@ DEFAULT_LATENCY = 0.1
 DEFAULT_MAX_BATCH = 1.0
 #: Batches that may wait for the sender thread before ``write`` waits for it.
 QUEUE_BATCHES = 16
+#: Diagnosis windows that may wait for the sender thread; one more is dropped (its views, never
+#: the samples), so that the diagnosis never slows the rig.
+DIAGNOSIS_QUEUE = 2
 #: Wall-clock seconds between two checks that a viewer or server streamed to is still there.
 PROBE_PERIOD = 1.0
 #: Longest wait for the viewer at close, s: a viewer that has gone never keeps the run from ending.
@@ -118,6 +122,10 @@ class RerunSink:
             thread (the numba simulator releases the GIL, so stepping and logging overlap);
             ``write`` then only reduces the block, and waits only when :data:`QUEUE_BATCHES`
             batches are queued. Otherwise batches are sent inline.
+        drop_views: a diagnosis update (:mod:`~gear_rig_sim.viewer.diagnosis_log`) that would
+            wait behind :data:`DIAGNOSIS_QUEUE` others is dropped, and that said once, so that the
+            views never slow a live rig (its samples are all logged); ``False`` (a batch run,
+            paced by the sink anyway): every update is logged.
         report: how the sink tells the user what matters (the served page's address, a viewer
             that went away), one line each.
 
@@ -146,6 +154,7 @@ class RerunSink:
         recording_name: str | None = None,
         recording_id: str | None = None,
         background: bool = True,
+        drop_views: bool = True,
         report: Callable[[str], None] = report_to_stderr,
     ) -> None:
         checked = (
@@ -189,6 +198,12 @@ class RerunSink:
         self._rec = self._open(recording_id, recording_name, plot_window)
         self.scene = Scene(self._rec, params, self.displacement_scale)
         self.scene.log_static()
+        self.diagnosis = DiagnosisLog(self._rec, params)
+        self.diagnosis.log_static()
+        self.diagnosis_cpu = 0.0  #: thread CPU time spent on the diagnosis views, s
+        self.views_dropped = 0  #: diagnosis windows dropped because the sender was behind
+        self._diagnosis_waiting = 0  # diagnosis windows queued for the sender
+        self._drop_views = drop_views
         self._worker = Worker("rerun-sink", QUEUE_BATCHES) if background else None
 
     def _open(self, recording_id: str | None, recording_name: str | None, plot_window: float) -> Any:
@@ -249,6 +264,7 @@ class RerunSink:
             return
         self.samples_in += n
         self._pick_frames(data)
+        self._diagnose(self.diagnosis.take(data))
         if self._carry is not None:
             need = self.bucket - self._carry.shape[1]
             head = np.concatenate((self._carry, data[:, :need]), axis=1)
@@ -300,6 +316,7 @@ class RerunSink:
                     if self._carry is not None:
                         self._reduce(self._carry, final=True)
                         self._carry = None
+                    self._diagnose(self.diagnosis.finish())
                     self._send()
                 finally:
                     if self._worker is not None:
@@ -325,6 +342,8 @@ class RerunSink:
                     if self._carry is not None and self._file_failure is None:
                         self._reduce(self._carry, final=True)
                         self._carry = None
+                    if self._file_failure is None:
+                        self._diagnose(self.diagnosis.finish())
                     self._send()
                 finally:
                     if self._worker is not None:
@@ -397,6 +416,40 @@ class RerunSink:
         if picked.size:
             self._frames.append(data[:, picked])
 
+    # ------------------------------------------------------------------ diagnosis
+    def _diagnose(self, windows: list[Window]) -> None:
+        """Hand each window to the sender (inline without one); drop its views when
+        :data:`DIAGNOSIS_QUEUE` windows wait already, and say so once."""
+        for window in windows:
+            if self._gone or self._file_failure is not None:
+                return
+            if self._worker is None:
+                self._log_window(window)
+                continue
+            if self._drop_views and self._diagnosis_waiting >= DIAGNOSIS_QUEUE:
+                self.diagnosis.carry_events(window)
+                if self.views_dropped == 0:
+                    self._report(
+                        "the Rerun diagnosis views fall behind the rig: some updates are skipped (no samples are)"
+                    )
+                self.views_dropped += 1
+                continue
+            self._send()  # the series up to the window go first
+            self._diagnosis_waiting += 1
+            with _relayed():
+                self._worker.submit(functools.partial(self._log_window, window))
+
+    def _log_window(self, window: Window) -> None:
+        """The views of one window (on the sender thread), timed."""
+        start = time.thread_time()
+        try:
+            if self._file_failure is None and not self._gone:
+                self.diagnosis.log(window)
+        finally:
+            self.diagnosis_cpu += time.thread_time() - start
+            if self._worker is not None:
+                self._diagnosis_waiting -= 1
+
     # ------------------------------------------------------------------ batches
     def _viewer_gone(self) -> None:
         """Say once that the viewer went away; send nothing more to it."""
@@ -462,6 +515,7 @@ __all__ = [
     "DEFAULT_FRAME_RATE",
     "DEFAULT_LATENCY",
     "DEFAULT_MAX_BATCH",
+    "DIAGNOSIS_QUEUE",
     "QUEUE_BATCHES",
     "RerunSink",
 ]

@@ -1,0 +1,333 @@
+"""The Diagnosis tab's data: windows of one accelerometer channel cut from the sample blocks,
+their views (:mod:`~gear_rig_sim.viewer.diagnosis_views`) logged on ``sim_time``.
+
+Every :data:`PERIOD` s of simulated time :meth:`DiagnosisLog.take` hands out a :class:`Window`
+(with the TSA views due every :data:`TSA_PERIOD` s): the channel (``viewer.diagnosis_channel``),
+the angle and speed of the faulty wheel's shaft (``fault.wheel``; the pinion without a fault)
+over the last :data:`HISTORY` s (at least :data:`MIN_REVOLUTIONS` revolutions), and the changes
+of the fault's severity since the last window. :meth:`DiagnosisLog.log` (run on the sink's worker) logs:
+
+* ``spectrum/amplitude``: the amplitude spectrum of the whole revolutions of the last
+  :data:`PERIOD` s, 0 to :data:`TOP_FREQUENCY` Hz (``BarChart``, abscissa Hz);
+  ``spectrum/markers``: its amplitude at the mesh frequency, two harmonics and their ± shaft
+  sidebands at the window's speed, ``spectrum/markers/text`` naming them;
+* ``spectrogram/image``: the last :data:`SPECTROGRAM_COLUMNS` spectra, dB, high frequencies up;
+* ``spectrum/orders``, ``tsa/average``, ``tsa/residual``: the order spectrum, one averaged
+  revolution and its residual (band-limited TSA of the last :data:`~.diagnosis_views.TSA_REVOLUTIONS`
+  revolutions);
+* ``indicators/rms`` (of the spectrum's samples) and ``indicators/fm4|na4|ser`` (of the TSA):
+  scalars, NA4 against the TSAs of the first :data:`REFERENCE_TIME` s, the healthy reference;
+* ``events``: the fault's onset and growth (``TextLog``), from the ``fault_severity`` channel.
+
+``rerun`` is imported when a :class:`DiagnosisLog` is made.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from gear_rig_sim.model.channels import INDEX
+from gear_rig_sim.model.params import Parameters
+from gear_rig_sim.viewer import diagnosis_views as dv
+from gear_rig_sim.viewer.scene import TIMELINE
+
+if TYPE_CHECKING:
+    import rerun.blueprint as rrb
+
+#: Simulated seconds between two updates of the spectrum, spectrogram and RMS.
+PERIOD = 0.2
+#: Simulated seconds between two updates of the TSA views and the TSA's indicators (the TSA
+#: costs about 3 µs per sample: over a few revolutions once a second it stays within budget).
+TSA_PERIOD = 1.0
+#: Simulated seconds of samples kept for the TSA (the spectrum uses the last PERIOD of them).
+HISTORY = 0.4
+#: Fewest shaft revolutions kept, whatever the speed (a slow shaft widens the window).
+MIN_REVOLUTIONS = 3
+#: Most simulated seconds kept, whatever the speed.
+MAX_HISTORY = 4.0
+#: The run's first seconds whose residuals are NA4's healthy reference.
+REFERENCE_TIME = 1.0
+#: Top of the spectrum and spectrogram, Hz (or 0.4 of the sample rate, if lower).
+TOP_FREQUENCY = 10_000.0
+#: Rows (frequency) and columns (updates) of the spectrogram image.
+SPECTROGRAM_ROWS = 128
+SPECTROGRAM_COLUMNS = 100
+#: The spectrogram's colour range below its loudest row, dB.
+DYNAMIC_RANGE = 80.0
+#: Severity change that makes a growth event (crack, chip: fraction; pitting: m of 1e-5).
+EVENT_STEP = 0.05
+
+ENTITIES = (
+    "spectrum/amplitude", "spectrum/markers", "spectrum/markers/text", "spectrum/orders", "spectrogram/image",
+    "tsa/average", "tsa/residual", "indicators/rms", "indicators/fm4", "indicators/na4", "indicators/ser", "events",
+)
+#: Anchors of the spectrogram's colour map (viridis), low to high.
+_VIRIDIS = np.array([(68, 1, 84), (59, 82, 139), (33, 145, 140), (94, 201, 98), (253, 231, 37)], dtype=float)
+_ROWS = ("t", "theta1", "dtheta1", "theta2", "dtheta2", "fault_severity")
+_T, _SEVERITY = 1, 1 + _ROWS.index("fault_severity")  # rows of the kept block (row 0: the channel)
+
+
+@dataclass
+class Window:
+    """One update's samples: times ``t`` (s), the ``signal``, the shaft's angle ``theta`` (rad)
+    and ``speed`` (rad/s), and ``events`` (time s, text) since the last window."""
+
+    t: np.ndarray
+    signal: np.ndarray
+    theta: np.ndarray
+    speed: np.ndarray
+    events: list[tuple[float, str]] = field(default_factory=list)
+    tsa: bool = False  #: the TSA views and indicators are due
+
+
+def colour_map(levels: np.ndarray) -> np.ndarray:
+    """RGB (uint8) of ``levels`` in 0 … 1 on the viridis anchors."""
+    scaled = np.clip(levels, 0.0, 1.0) * (len(_VIRIDIS) - 1)
+    rgb = np.stack([np.interp(scaled, np.arange(len(_VIRIDIS)), _VIRIDIS[:, c]) for c in range(3)], axis=-1)
+    result: np.ndarray = rgb.astype(np.uint8)
+    return result
+
+
+def diagnosis_tab(params: Parameters) -> rrb.Container:
+    """The Diagnosis tab: spectrum, its markers and the order spectrum on top; the spectrogram,
+    the TSA and its residual in the middle; the indicator trends and the events below."""
+    import rerun.blueprint as rrb
+
+    channel = params.viewer.diagnosis_channel
+    top = min(TOP_FREQUENCY, 0.4 * params.output.sample_rate)
+    legend = rrb.PlotLegend(visible=True)
+
+    def trend(name: str, *keys: str) -> rrb.TimeSeriesView:
+        return rrb.TimeSeriesView(
+            origin="indicators", contents=[f"indicators/{k}" for k in keys], name=name, plot_legend=legend
+        )
+
+    return rrb.Vertical(
+        rrb.Horizontal(
+            rrb.BarChartView(origin="spectrum/amplitude", name=f"Spectrum of {channel}, whole revolutions (m/s², Hz)"),
+            rrb.Vertical(
+                rrb.BarChartView(origin="spectrum/markers", name="At f_m, 2 f_m, 3 f_m and ± f_s (m/s², Hz)"),
+                rrb.TextDocumentView(origin="spectrum/markers/text", name="Markers"),
+            ),
+            rrb.BarChartView(origin="spectrum/orders", name="Order spectrum of the TSA (m/s², shaft orders)"),
+            column_shares=[3, 2, 2],
+        ),
+        rrb.Horizontal(
+            rrb.Spatial2DView(origin="spectrogram", name=f"Spectrogram of {channel} (0 … {top:g} Hz up, time →)"),
+            rrb.BarChartView(origin="tsa/average", name="Synchronous average, one revolution (m/s², deg)"),
+            rrb.BarChartView(origin="tsa/residual", name="Residual: TSA without shaft and mesh orders (m/s², deg)"),
+        ),
+        rrb.Horizontal(
+            trend(f"RMS of {channel} (m/s²)", "rms"),
+            trend("FM4, NA4 (–)", "fm4", "na4"),
+            trend("Sideband energy ratio (–)", "ser"),
+            rrb.TextLogView(origin="events", name="Fault events"),
+        ),
+        row_shares=[2, 2, 1.5],
+        name="Diagnosis",
+    )
+
+
+class DiagnosisLog:
+    """Cuts the windows of the Diagnosis tab from sample blocks and logs their views.
+
+    Args:
+        rec: the ``rerun.RecordingStream``.
+        params: the run's parameters (``viewer.diagnosis_channel``, the faulty wheel, sample rate).
+    """
+
+    def __init__(self, rec: Any, params: Parameters) -> None:
+        import rerun as rr
+
+        self._rr = rr
+        self._rec = rec
+        self.params = params
+        self.channel = params.viewer.diagnosis_channel
+        self.sample_rate = params.output.sample_rate
+        pinion = params.fault.type == "none" or params.fault.wheel == "pinion"
+        self.teeth = params.pinion.teeth if pinion else params.gear.teeth
+        self._theta_row, self._speed_row = ("theta1", "dtheta1") if pinion else ("theta2", "dtheta2")
+        self.top = min(TOP_FREQUENCY, 0.4 * self.sample_rate)
+        self._rows = np.array([INDEX[self.channel], *(INDEX[name] for name in _ROWS)])
+        self._kept: list[np.ndarray] = []  # blocks of the rows above, the last MAX_HISTORY s
+        self._next = PERIOD  # end time of the next window, s
+        self._next_tsa = TSA_PERIOD  # end time of the next window with the TSA, s
+        self._tsa_due = False  # a dropped window owed the TSA
+        self._events: list[tuple[float, str]] = []
+        self._severity: float | None = None  # the severity last reported
+        self._onset_seen = False
+        self._reference: list[np.ndarray] = []  # residuals of the first REFERENCE_TIME s
+        self._columns: list[np.ndarray] = []
+        self.updates = 0  #: windows logged
+        self.tsa_updates = 0  #: of them with the TSA views
+
+    # ------------------------------------------------------------------ caller's thread
+    def take(self, data: np.ndarray) -> list[Window]:
+        """Keep the rows of one sample block (channels, n); the windows that it completes."""
+        if data.shape[1] == 0:
+            return []
+        part = data[self._rows]
+        self._note_severity(part[_T], part[_SEVERITY])
+        self._kept.append(part)
+        windows: list[Window] = []
+        t_last = float(part[_T, -1])
+        while t_last + 0.5 * self.params.sample_period >= self._next:
+            windows.append(self._cut(self._next))
+            self._next += PERIOD
+        return windows
+
+    def _note_severity(self, t: np.ndarray, severity: np.ndarray) -> None:
+        """An event for each change of the severity by :data:`EVENT_STEP` or more (the first: the onset)."""
+        if self._severity is None:
+            self._severity = float(severity[0])
+        step = EVENT_STEP if self.params.fault.type != "pitting" else 1e-5
+        i = 0
+        while True:
+            moved = np.flatnonzero(np.abs(severity[i:] - self._severity) >= step)
+            if not moved.size:
+                return
+            i += int(moved[0])
+            old, new = self._severity, float(severity[i])
+            what = "fault growth" if self._onset_seen else "fault onset"
+            self._onset_seen = True
+            self._events.append((float(t[i]), f"{what}: {self.params.fault.type} severity {old:.3g} → {new:.3g}"))
+            self._severity = new
+
+    def _cut(self, end: float) -> Window:
+        """The window ending at ``end`` s; drops what lies before the history it needs."""
+        kept = np.concatenate(self._kept, axis=1) if len(self._kept) > 1 else self._kept[0]
+        t = kept[_T]
+        stop = int(np.searchsorted(t, end + 0.5 * self.params.sample_period, side="right"))
+        speed = kept[1 + _ROWS.index(self._speed_row)]
+        shaft = abs(float(np.mean(speed[max(0, stop - 100) : stop]))) if stop else 0.0
+        span = HISTORY if shaft == 0.0 else max(HISTORY, MIN_REVOLUTIONS * dv.TWO_PI / shaft)
+        span = min(span, MAX_HISTORY)
+        start = int(np.searchsorted(t, end - span, side="left"))
+        rows = kept[:, start:stop]
+        keep_from = int(np.searchsorted(t, end + PERIOD - span, side="left"))  # the next window's start
+        rest = kept[:, keep_from:]
+        self._kept = [rest]
+        events, self._events = self._events, []
+        tsa = self._tsa_due or end >= self._next_tsa - 0.5 * PERIOD
+        if tsa:
+            self._tsa_due = False
+            while self._next_tsa - 0.5 * PERIOD <= end:
+                self._next_tsa += TSA_PERIOD
+        return Window(
+            rows[_T].copy(), rows[0].copy(), rows[1 + _ROWS.index(self._theta_row)].copy(),
+            rows[1 + _ROWS.index(self._speed_row)].copy(), events, tsa,
+        )
+
+    def finish(self) -> list[Window]:
+        """At the end of the run: the last window, if half a period or more has passed since the
+        last one (and the events not yet handed out)."""
+        if not self._kept or self._kept[-1].shape[1] == 0:
+            return []
+        t_last = float(self._kept[-1][_T, -1])
+        if t_last >= self._next - 0.5 * PERIOD or self._events:
+            return [self._cut(t_last)]
+        return []
+
+    def carry_events(self, window: Window) -> None:
+        """A window that is not logged: its events (and its TSA) wait for the next one."""
+        self._events[:0] = window.events
+        self._tsa_due = self._tsa_due or window.tsa
+
+    # ------------------------------------------------------------------ worker's thread
+    def log_static(self) -> None:
+        """Names and colours of the indicator series."""
+        rr, rec = self._rr, self._rec
+        names = {"rms": f"RMS of {self.channel} (m/s²)", "fm4": "FM4", "na4": "NA4", "ser": "SER"}
+        colours = {"rms": (44, 160, 44), "fm4": (31, 119, 180), "na4": (214, 39, 40), "ser": (148, 103, 189)}
+        for key, name in names.items():
+            rec.log(f"indicators/{key}", rr.SeriesLines(names=name, colors=[colours[key]], widths=1.5), static=True)
+            rec.log(f"indicators/{key}", rr.SeriesPoints(colors=[colours[key]], marker_sizes=2.0), static=True)
+
+    def log(self, window: Window) -> None:
+        """Log the views of one window at its end time."""
+        rr, rec = self._rr, self._rec
+        end = float(window.t[-1]) if window.t.size else 0.0
+        for when, text in window.events:
+            rec.set_time(TIMELINE, duration=when)
+            rec.log("events", rr.TextLog(text, level="WARN"))
+        if window.t.size < 8:
+            return
+        rec.set_time(TIMELINE, duration=end)
+        recent = window.t >= end - PERIOD + 0.5 * self.params.sample_period
+        signal, theta = window.signal[recent], window.theta[recent]
+        whole = dv.whole_revolutions(theta)
+        cut = signal[whole] if whole.stop - whole.start >= 8 else signal
+        spectrum = dv.amplitude_spectrum(cut, self.sample_rate)
+        shown = spectrum.frequency <= self.top
+        rec.log("spectrum/amplitude", rr.BarChart(spectrum.amplitude[shown], abscissa=spectrum.frequency[shown]))
+        self._log_markers(spectrum, float(np.mean(window.speed[recent])))
+        self._log_spectrogram(spectrum)
+        rec.log("indicators/rms", rr.Scalars(dv.rms(cut)))
+        self.updates += 1
+        if window.tsa:
+            self._log_tsa(window, end)
+
+    def _log_tsa(self, window: Window, end: float) -> None:
+        """The order spectrum, TSA, residual and the TSA's indicators (none before a whole
+        revolution clear of the resampling filter)."""
+        rr, rec = self._rr, self._rec
+        try:
+            view = dv.order_view(window.signal, window.theta, self.teeth)
+        except ValueError:
+            return
+        rec.log("spectrum/orders", rr.BarChart(view.amplitudes, abscissa=view.orders, color=(31, 119, 180)))
+        rec.log("tsa/average", rr.BarChart(view.average, abscissa=view.angle, color=(44, 160, 44)))
+        rec.log("tsa/residual", rr.BarChart(view.residual, abscissa=view.angle, color=(214, 39, 40)))
+        values = dv.indicator_values(view, self._reference)
+        if end <= REFERENCE_TIME + 0.5 * PERIOD:
+            self._reference.append(view.residual)
+        for key in ("fm4", "na4", "ser"):
+            value = getattr(values, key)
+            if math.isfinite(value):
+                rec.log(f"indicators/{key}", rr.Scalars(value))
+        self.tsa_updates += 1
+
+    def _log_markers(self, spectrum: dv.Spectrum, speed: float) -> None:
+        rr, rec = self._rr, self._rec
+        found = [m for m in dv.markers(speed, self.teeth) if 0.0 < m.frequency <= self.top]
+        if not found:
+            return
+        at = np.array([m.frequency for m in found])
+        index = np.clip(np.rint(at / spectrum.resolution).astype(int), 0, spectrum.amplitude.size - 1)
+        amplitude = spectrum.amplitude[index]
+        rec.log("spectrum/markers", rr.BarChart(amplitude, abscissa=at, color=(255, 70, 70)))
+        lines = [f"| {m.label} | {m.frequency:.1f} | {a:.3g} |" for m, a in zip(found, amplitude)]
+        text = (
+            f"Shaft {abs(speed) / dv.TWO_PI:.2f} Hz, {self.teeth} teeth, bins of {spectrum.resolution:.2f} Hz\n\n"
+            "| marker | Hz | amplitude (m/s²) |\n|---|---|---|\n" + "\n".join(lines)
+        )
+        rec.log("spectrum/markers/text", rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN))
+
+    def _log_spectrogram(self, spectrum: dv.Spectrum) -> None:
+        self._columns.append(dv.spectrogram_column(spectrum, self.top, SPECTROGRAM_ROWS))
+        del self._columns[:-SPECTROGRAM_COLUMNS]
+        image = np.stack(self._columns, axis=1)[::-1]  # high frequencies up, time to the right
+        top = float(np.max(image))
+        rgb = colour_map((image - (top - DYNAMIC_RANGE)) / DYNAMIC_RANGE)
+        self._rec.log("spectrogram/image", self._rr.Image(rgb, color_model="RGB"))
+
+
+__all__ = [
+    "DYNAMIC_RANGE",
+    "ENTITIES",
+    "HISTORY",
+    "PERIOD",
+    "REFERENCE_TIME",
+    "SPECTROGRAM_COLUMNS",
+    "SPECTROGRAM_ROWS",
+    "TOP_FREQUENCY",
+    "TSA_PERIOD",
+    "DiagnosisLog",
+    "Window",
+    "colour_map",
+    "diagnosis_tab",
+]
