@@ -69,7 +69,8 @@ def main(argv: list[str] | None = None) -> int:
     params = default_params()
     total = int(round(args.duration * params.output.sample_rate))
     sizes = _blocks(total, args.block or 2500)
-    sink_args = {"display_rate": args.display_rate, "frame_rate": args.frame_rate}
+    # every diagnosis update logged (as ``simulate`` does), so that their cost is measured whole
+    sink_args = {"display_rate": args.display_rate, "frame_rate": args.frame_rate, "drop_views": False}
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "bench.rrd"
         batch_run(params, 0.1, args.block, sink_args, path)  # compile kernels, import rerun

@@ -32,6 +32,8 @@ STIFFNESS = (1e2, 1e12)
 SIGN_CONVENTIONS = ("physical", "paper")
 #: The accelerometer channels the viewer's Diagnosis tab can analyse.
 DIAGNOSIS_CHANNELS = ("accel_t", "accel_r", "accel_x", "accel_y", "accel_housing_x", "accel_housing_y")
+#: The tabs of the viewer's layout (gear_rig_sim.viewer.scene.TABS, lower case).
+VIEWER_TABS = ("rig", "diagnosis")
 
 
 _TABLE = "paper Table 1"
@@ -325,6 +327,10 @@ class Viewer:
         "", "accelerometer channel of the Diagnosis tab's spectrum, spectrogram, TSA and indicators: "
         + " | ".join(DIAGNOSIS_CHANNELS), "choice", default="accel_t", choices=DIAGNOSIS_CHANNELS,
     )
+    tab: str = param(
+        "", "the tab the viewer shows first: rig (gear pair, time series) | diagnosis (spectrum, spectrogram, "
+        "orders, TSA, indicator trends)", "choice", default="rig", choices=VIEWER_TABS,
+    )
 
 
 @dataclass(frozen=True)
@@ -350,7 +356,7 @@ __all__ = [
     "BRAKE_LIMIT", "CRACK_FORMULATIONS", "DIAGNOSIS_CHANNELS", "DRIVE_MODES", "FAULT_TYPES", "FAULT_WHEELS",
     "GROWTH_TYPES",
     "INITIAL_STATES", "LENGTH", "MODELS", "PROFILE_ERROR_LIMIT", "PROFILE_TYPES", "SIGN_CONVENTIONS", "SPEED_LIMIT",
-    "STIFFNESS", "TIME_LIMIT", "TORQUE_LIMIT",
+    "STIFFNESS", "TIME_LIMIT", "TORQUE_LIMIT", "VIEWER_TABS",
     "Background", "Backlash", "Drive", "Fault", "GearBody", "Housing", "Initial", "Integrator", "Load", "Mesh",
     "Output", "RigSettings", "Sensor", "Tooth", "TorqueProfileSettings", "Viewer",
 ]

@@ -34,7 +34,7 @@ TWO_PI = 2.0 * math.pi
 #: pinion), at a quarter of the cost of the alias-free default.
 TSA_POINTS = 256
 #: Most revolutions averaged per update (the last ones of the window): bounds the cost.
-TSA_REVOLUTIONS = 10
+TSA_REVOLUTIONS = 5
 
 
 @dataclass(frozen=True)
@@ -119,10 +119,9 @@ def spectrogram_column(spectrum: Spectrum, top: float, rows: int) -> np.ndarray:
     """One spectrogram column: ``spectrum`` from 0 to ``top`` Hz max-pooled into ``rows`` rows
     of equal width, in dB re 1 (signal units); row 0 is 0 Hz."""
     edges = np.linspace(0.0, top, rows + 1)
-    bins = np.clip(np.searchsorted(spectrum.frequency, edges), 0, spectrum.frequency.size - 1)
-    column = np.array([
-        float(np.max(spectrum.amplitude[bins[i] : max(bins[i + 1], bins[i] + 1)])) for i in range(rows)
-    ])
+    end = max(1, int(np.searchsorted(spectrum.frequency, top, side="right")))
+    starts = np.clip(np.searchsorted(spectrum.frequency, edges[:-1]), 0, end - 1)
+    column = np.maximum.reduceat(spectrum.amplitude[:end], starts)  # each row's largest line (at least one)
     result: np.ndarray = 20.0 * np.log10(np.maximum(column, 1e-12))
     return result
 

@@ -30,6 +30,7 @@ import numpy as np
 from gear_rig_sim.errors import GearRigError
 from gear_rig_sim.model.channels import INDEX
 from gear_rig_sim.model.params import Parameters
+from gear_rig_sim.model.sections import VIEWER_TABS
 from gear_rig_sim.viewer.decimation import bucket_extrema
 from gear_rig_sim.viewer.diagnosis_log import DiagnosisLog, Window
 from gear_rig_sim.viewer.modes import (
@@ -48,6 +49,7 @@ from gear_rig_sim.viewer.rrd_file import RrdFile
 from gear_rig_sim.viewer.scene import (
     DEFAULT_PLOT_WINDOW,
     SERIES_ROWS,
+    TABS,
     Scene,
     blueprint,
     default_displacement_scale,
@@ -226,7 +228,8 @@ class RerunSink:
         elif kind != "save":
             raise RerunModeError(f"unknown rerun mode {kind!r}; valid modes: {FORMS}")
         rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id)
-        layout = blueprint(self.params, self.displacement_scale, plot_window)
+        tab = TABS[VIEWER_TABS.index(self.params.viewer.tab)]
+        layout = blueprint(self.params, self.displacement_scale, plot_window, active_tab=tab)
         if kind == "save":
             assert target is not None
             self._file = RrdFile(Path(target))
