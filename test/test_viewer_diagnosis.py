@@ -138,7 +138,11 @@ def test_a_cracked_run_saves_the_diagnosis_views_on_sim_time(tmp_path: Path) -> 
     assert order[np.argmax(amplitude[1:31]) + 1] == 20  # the mesh order is the pinion's tooth number
     assert int(order[np.argmax(amplitude)]) % 20 == 0
     image = data["spectrogram/image"]
-    assert len(image["Image:buffer"][-1][0]) == dl.SPECTROGRAM_ROWS * len(image[TIMELINE]) * 3  # RGB, a column a time
+    pixels = np.asarray(image["Image:buffer"][-1][0], dtype=np.uint8).reshape(dl.SPECTROGRAM_ROWS, -1, 3)  # RGB
+    assert pixels.shape[1] == dl.SPECTROGRAM_COLUMNS
+    floor = tuple(dl.colour_map(np.zeros(1))[0])
+    filled = [i for i in range(pixels.shape[1]) if any(tuple(p) != floor for p in pixels[:, i])]
+    assert filled == list(range(dl.SPECTROGRAM_COLUMNS - len(spectra[TIMELINE]), dl.SPECTROGRAM_COLUMNS))
 
 
 def test_a_live_fault_onset_shows_in_the_indicator_trends(tmp_path: Path) -> None:

@@ -38,7 +38,7 @@ ENTITIES = (
     "series/accel/t", "series/pressure_angle", "series/mesh_stiffness", "gears/pair/pinion", "gears/pair/gear",
     "spectrum/amplitude", "spectrogram/image", "tsa/average", "indicators/fm4",
 )
-#: The served run: a cracked pinion, the Diagnosis tab shown first (its screenshot: docs/viewer_diagnosis.png).
+#: The served run: a cracked pinion, the Diagnosis tab shown first (docs/viewer_diagnosis.png is taken so).
 SERVED_SETTINGS = ("fault.type=crack", "fault.severity=0.5", "viewer.tab=diagnosis")
 #: Share of the page in the spectrogram's colours (viridis) once the Diagnosis tab shows; the Rig
 #: tab has none.

@@ -11,7 +11,8 @@ of the fault's severity since the last window. :meth:`DiagnosisLog.log` (run on 
   :data:`PERIOD` s, 0 to :data:`TOP_FREQUENCY` Hz (``BarChart``, abscissa Hz);
   ``spectrum/markers``: its amplitude at the mesh frequency, two harmonics and their ± shaft
   sidebands at the window's speed, ``spectrum/markers/text`` naming them;
-* ``spectrogram/image``: the last :data:`SPECTROGRAM_COLUMNS` spectra, dB, high frequencies up;
+* ``spectrogram/image``: the last :data:`SPECTROGRAM_COLUMNS` spectra (a column a window, the
+  latest at the right), dB, high frequencies up, logged with the TSA views (once a second: it is the largest entity);
 * ``spectrum/orders``, ``tsa/average``, ``tsa/residual``: the order spectrum, one averaged
   revolution and its residual (band-limited TSA of the last :data:`~.diagnosis_views.TSA_REVOLUTIONS`
   revolutions);
@@ -53,7 +54,7 @@ MAX_HISTORY = 4.0
 REFERENCE_TIME = 1.0
 #: Top of the spectrum and spectrogram, Hz (or 0.4 of the sample rate, if lower).
 TOP_FREQUENCY = 10_000.0
-#: Rows (frequency) and columns (updates) of the spectrogram image.
+#: Rows (frequency) and columns (windows: 20 s) of the spectrogram image.
 SPECTROGRAM_ROWS = 128
 SPECTROGRAM_COLUMNS = 100
 #: The spectrogram's colour range below its loudest row, dB.
@@ -245,7 +246,9 @@ class DiagnosisLog:
         colours = {"rms": (44, 160, 44), "fm4": (31, 119, 180), "na4": (214, 39, 40), "ser": (148, 103, 189)}
         for key, name in names.items():
             rec.log(f"indicators/{key}", rr.SeriesLines(names=name, colors=[colours[key]], widths=1.5), static=True)
-            rec.log(f"indicators/{key}", rr.SeriesPoints(colors=[colours[key]], marker_sizes=2.0), static=True)
+            rec.log(
+                f"indicators/{key}", rr.SeriesPoints(names=name, colors=[colours[key]], marker_sizes=2.0), static=True
+            )
 
     def log(self, window: Window) -> None:
         """Log the views of one window at its end time."""
@@ -263,9 +266,15 @@ class DiagnosisLog:
         cut = signal[whole] if whole.stop - whole.start >= 8 else signal
         spectrum = dv.amplitude_spectrum(cut, self.sample_rate)
         shown = spectrum.frequency <= self.top
-        rec.log("spectrum/amplitude", rr.BarChart(spectrum.amplitude[shown], abscissa=spectrum.frequency[shown]))
+        rec.log(
+            "spectrum/amplitude",
+            rr.BarChart(
+                spectrum.amplitude[shown], abscissa=spectrum.frequency[shown], widths=[spectrum.resolution],
+                color=(44, 160, 44),
+            ),
+        )
         self._log_markers(spectrum, float(np.mean(window.speed[recent])))
-        self._log_spectrogram(spectrum)
+        self._log_spectrogram(spectrum, image=window.tsa)
         rec.log("indicators/rms", rr.Scalars(dv.rms(cut)))
         self.updates += 1
         if window.tsa:
@@ -279,9 +288,10 @@ class DiagnosisLog:
             view = dv.order_view(window.signal, window.theta, self.teeth)
         except ValueError:
             return
+        step = float(view.angle[1] - view.angle[0])
         rec.log("spectrum/orders", rr.BarChart(view.amplitudes, abscissa=view.orders, color=(31, 119, 180)))
-        rec.log("tsa/average", rr.BarChart(view.average, abscissa=view.angle, color=(44, 160, 44)))
-        rec.log("tsa/residual", rr.BarChart(view.residual, abscissa=view.angle, color=(214, 39, 40)))
+        rec.log("tsa/average", rr.BarChart(view.average, abscissa=view.angle, widths=[step], color=(44, 160, 44)))
+        rec.log("tsa/residual", rr.BarChart(view.residual, abscissa=view.angle, widths=[step], color=(214, 39, 40)))
         values = dv.indicator_values(view, self._reference)
         if end <= REFERENCE_TIME + 0.5 * PERIOD:
             self._reference.append(view.residual)
@@ -299,7 +309,10 @@ class DiagnosisLog:
         at = np.array([m.frequency for m in found])
         index = np.clip(np.rint(at / spectrum.resolution).astype(int), 0, spectrum.amplitude.size - 1)
         amplitude = spectrum.amplitude[index]
-        rec.log("spectrum/markers", rr.BarChart(amplitude, abscissa=at, color=(255, 70, 70)))
+        rec.log(
+            "spectrum/markers",
+            rr.BarChart(amplitude, abscissa=at, widths=[0.5 * abs(speed) / dv.TWO_PI], color=(255, 70, 70)),
+        )
         lines = [f"| {m.label} | {m.frequency:.1f} | {a:.3g} |" for m, a in zip(found, amplitude)]
         text = (
             f"Shaft {abs(speed) / dv.TWO_PI:.2f} Hz, {self.teeth} teeth, bins of {spectrum.resolution:.2f} Hz\n\n"
@@ -307,12 +320,17 @@ class DiagnosisLog:
         )
         rec.log("spectrum/markers/text", rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN))
 
-    def _log_spectrogram(self, spectrum: dv.Spectrum) -> None:
+    def _log_spectrogram(self, spectrum: dv.Spectrum, image: bool) -> None:
+        """A column for every window; the image (the last columns) when ``image``."""
         self._columns.append(dv.spectrogram_column(spectrum, self.top, SPECTROGRAM_ROWS))
         del self._columns[:-SPECTROGRAM_COLUMNS]
-        image = np.stack(self._columns, axis=1)[::-1]  # high frequencies up, time to the right
-        top = float(np.max(image))
-        rgb = colour_map((image - (top - DYNAMIC_RANGE)) / DYNAMIC_RANGE)
+        if not image:
+            return
+        levels = np.stack(self._columns, axis=1)[::-1]  # high frequencies up, time to the right
+        top = float(np.max(levels))
+        empty = SPECTROGRAM_COLUMNS - levels.shape[1]  # the image keeps its size: the run so far at its right
+        levels = np.hstack((np.full((SPECTROGRAM_ROWS, empty), top - DYNAMIC_RANGE), levels))
+        rgb = colour_map((levels - (top - DYNAMIC_RANGE)) / DYNAMIC_RANGE)
         self._rec.log("spectrogram/image", self._rr.Image(rgb, color_model="RGB"))
 
 
