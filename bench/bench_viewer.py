@@ -1,7 +1,7 @@
 """Benchmark of the Rerun viewer sink: samples/s logged, overhead on a batch run, live tick cost.
 
 Usage: ``python bench/bench_viewer.py [--duration S] [--block N] [--display-rate HZ]
-[--frame-rate HZ] [--repeat K]``
+[--frame-rate HZ] [--repeat K] [--diagnosis CHANNEL|none]``
 
 1. Batch run: the run of ``gear-rig-sim simulate`` (``Simulator.run(duration, on_block=...)``,
    in the simulator's own chunks unless ``--block`` is given) with and without a
@@ -64,9 +64,11 @@ def main(argv: list[str] | None = None) -> int:
         help="series buckets per simulated second")
     parser.add_argument("--frame-rate", type=float, default=DEFAULT_FRAME_RATE, help="2D frames per simulated second")
     parser.add_argument("--repeat", type=int, default=5, help="alternated runs with and without the viewer")
+    parser.add_argument("--diagnosis", default="accel_t",
+        help="viewer.diagnosis_channel (none: without the Diagnosis tab's views)")
     args = parser.parse_args(argv)
 
-    params = default_params()
+    params = default_params().with_overrides({"viewer.diagnosis_channel": args.diagnosis})
     total = int(round(args.duration * params.output.sample_rate))
     sizes = _blocks(total, args.block or 2500)
     # every diagnosis update logged (as ``simulate`` does), so that their cost is measured whole

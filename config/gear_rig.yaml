@@ -99,5 +99,5 @@ gear_rig:
       publish_rate: 100.0          # Hz
       publish_clock: true
     viewer:
-      diagnosis_channel: accel_t   # the Rerun Diagnosis tab's channel: accel_t | accel_r | accel_x | accel_y | accel_housing_x | accel_housing_y
+      diagnosis_channel: accel_t   # the Rerun Diagnosis tab's channel: accel_t | accel_r | accel_x | accel_y | accel_housing_x | accel_housing_y | none
       tab: rig                     # the tab shown first: rig | diagnosis

@@ -165,11 +165,15 @@ def test_a_live_fault_onset_shows_in_the_indicator_trends(tmp_path: Path) -> Non
 def test_the_diagnosis_channel_is_a_checked_parameter(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     from gear_rig_sim.cli import main as cli
 
-    args = ["simulate", "--duration", "0.5", "--out", str(tmp_path / "a.npz"), "--rerun", f"save:{tmp_path / 'a.rrd'}",
-            "--quiet", "--set", "viewer.diagnosis_channel=accel_housing_x"]
+    args = ["simulate", "--duration", "0.5", "--out", str(tmp_path / "a.npz"), "--overwrite", "--rerun",
+            f"save:{tmp_path / 'a.rrd'}", "--quiet", "--set", "viewer.diagnosis_channel=accel_housing_x"]
     assert cli.main(args) == 0
     data = read_rrd(tmp_path / "a.rrd")
     assert len(data["spectrum/amplitude"][TIMELINE]) == 2
+    args[-1] = "viewer.diagnosis_channel=none"  # the Rig tab's cost alone
+    assert cli.main(args) == 0
+    data = read_rrd(tmp_path / "a.rrd")
+    assert "series/accel/t" in data and not set(dl.ENTITIES) & set(data)
     capsys.readouterr()
     args[-1] = "viewer.diagnosis_channel=theta1"
     assert cli.main(args) == 2

@@ -30,8 +30,8 @@ TIME_LIMIT = 1e7
 LENGTH = (1e-4, 10.0)
 STIFFNESS = (1e2, 1e12)
 SIGN_CONVENTIONS = ("physical", "paper")
-#: The accelerometer channels the viewer's Diagnosis tab can analyse.
-DIAGNOSIS_CHANNELS = ("accel_t", "accel_r", "accel_x", "accel_y", "accel_housing_x", "accel_housing_y")
+#: The accelerometer channels the viewer's Diagnosis tab can analyse ("none": no diagnosis views).
+DIAGNOSIS_CHANNELS = ("accel_t", "accel_r", "accel_x", "accel_y", "accel_housing_x", "accel_housing_y", "none")
 #: The tabs of the viewer's layout (gear_rig_sim.viewer.scene.TABS, lower case).
 VIEWER_TABS = ("rig", "diagnosis")
 
@@ -325,7 +325,8 @@ class Viewer:
 
     diagnosis_channel: str = param(
         "", "accelerometer channel of the Diagnosis tab's spectrum, spectrogram, TSA and indicators: "
-        + " | ".join(DIAGNOSIS_CHANNELS), "choice", default="accel_t", choices=DIAGNOSIS_CHANNELS,
+        + " | ".join(DIAGNOSIS_CHANNELS) + " (none: the tab stays empty, the sink's cost is the Rig tab's alone)",
+        "choice", default="accel_t", choices=DIAGNOSIS_CHANNELS,
     )
     tab: str = param(
         "", "the tab the viewer shows first: rig (gear pair, time series) | diagnosis (spectrum, spectrogram, "

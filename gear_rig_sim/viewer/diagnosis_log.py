@@ -148,12 +148,13 @@ class DiagnosisLog:
         self._rec = rec
         self.params = params
         self.channel = params.viewer.diagnosis_channel
+        self.enabled = self.channel != "none"  #: ``viewer.diagnosis_channel: none`` logs nothing
         self.sample_rate = params.output.sample_rate
         pinion = params.fault.type == "none" or params.fault.wheel == "pinion"
         self.teeth = params.pinion.teeth if pinion else params.gear.teeth
         self._theta_row, self._speed_row = ("theta1", "dtheta1") if pinion else ("theta2", "dtheta2")
         self.top = min(TOP_FREQUENCY, 0.4 * self.sample_rate)
-        self._rows = np.array([INDEX[self.channel], *(INDEX[name] for name in _ROWS)])
+        self._rows = np.array([INDEX[self.channel if self.enabled else "accel_t"], *(INDEX[name] for name in _ROWS)])
         self._kept: list[np.ndarray] = []  # blocks of the rows above, the last MAX_HISTORY s
         self._next = PERIOD  # end time of the next window, s
         self._next_tsa = TSA_PERIOD  # end time of the next window with the TSA, s
@@ -169,7 +170,7 @@ class DiagnosisLog:
     # ------------------------------------------------------------------ caller's thread
     def take(self, data: np.ndarray) -> list[Window]:
         """Keep the rows of one sample block (channels, n); the windows that it completes."""
-        if data.shape[1] == 0:
+        if data.shape[1] == 0 or not self.enabled:
             return []
         part = data[self._rows]
         self._note_severity(part[_T], part[_SEVERITY])
@@ -241,6 +242,8 @@ class DiagnosisLog:
     # ------------------------------------------------------------------ worker's thread
     def log_static(self) -> None:
         """Names and colours of the indicator series."""
+        if not self.enabled:
+            return
         rr, rec = self._rr, self._rec
         names = {"rms": f"RMS of {self.channel} (m/s²)", "fm4": "FM4", "na4": "NA4", "ser": "SER"}
         colours = {"rms": (44, 160, 44), "fm4": (31, 119, 180), "na4": (214, 39, 40), "ser": (148, 103, 189)}
