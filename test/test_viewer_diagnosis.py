@@ -198,3 +198,24 @@ def test_a_sink_that_falls_behind_drops_views_not_samples(tmp_path: Path) -> Non
     sink.close()
     assert sink.samples_in == 50_000 and sink.views_dropped >= 1
     assert len([s for s in said if "diagnosis views fall behind" in s]) == 1
+
+
+def test_windows_start_at_the_first_sample_and_again_after_time_goes_back() -> None:
+    from gear_rig_sim.model.channels import INDEX, N_CHANNELS
+    from gear_rig_sim.model.params import default_params
+
+    params = default_params()
+    log = dl.DiagnosisLog(None, params)
+
+    def block(start: float, n: int) -> np.ndarray:
+        data = np.zeros((N_CHANNELS, n))
+        data[INDEX["t"]] = start + np.arange(n) / FS
+        data[INDEX["theta1"]] = 311.5 * data[INDEX["t"]]
+        data[INDEX["dtheta1"]] = 311.5
+        return data
+
+    windows = log.take(block(100.05, 12_500))  # a rig watched from t = 100.05 s on, for 0.25 s
+    assert [round(float(w.t[-1]), 3) for w in windows] == [100.2]
+    assert windows[0].t[0] >= 100.05
+    windows = log.take(block(0.0, 10_001))  # the time went back (a new run): windows from there
+    assert [round(float(w.t[-1]), 3) for w in windows] == [0.2]

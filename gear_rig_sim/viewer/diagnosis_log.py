@@ -156,6 +156,7 @@ class DiagnosisLog:
         self.top = min(TOP_FREQUENCY, 0.4 * self.sample_rate)
         self._rows = np.array([INDEX[self.channel if self.enabled else "accel_t"], *(INDEX[name] for name in _ROWS)])
         self._kept: list[np.ndarray] = []  # blocks of the rows above, the last MAX_HISTORY s
+        self._start: float | None = None  # time of the first sample, s
         self._next = PERIOD  # end time of the next window, s
         self._next_tsa = TSA_PERIOD  # end time of the next window with the TSA, s
         self._tsa_due = False  # a dropped window owed the TSA
@@ -173,6 +174,9 @@ class DiagnosisLog:
         if data.shape[1] == 0 or not self.enabled:
             return []
         part = data[self._rows]
+        t_first = float(part[_T, 0])
+        if self._start is None or (self._kept and t_first < float(self._kept[-1][_T, -1])):
+            self._restart(t_first)  # the first block, or a time that went back
         self._note_severity(part[_T], part[_SEVERITY])
         self._kept.append(part)
         windows: list[Window] = []
@@ -181,6 +185,13 @@ class DiagnosisLog:
             windows.append(self._cut(self._next))
             self._next += PERIOD
         return windows
+
+    def _restart(self, t: float) -> None:
+        """Windows from ``t`` s on: the next ends on the next multiple of :data:`PERIOD`."""
+        self._start = t
+        self._kept = []
+        self._next = (math.floor(t / PERIOD + 1e-9) + 1) * PERIOD
+        self._next_tsa = self._next - PERIOD + TSA_PERIOD
 
     def _note_severity(self, t: np.ndarray, severity: np.ndarray) -> None:
         """An event for each change of the severity by :data:`EVENT_STEP` or more (the first: the onset)."""
@@ -296,7 +307,7 @@ class DiagnosisLog:
         rec.log("tsa/average", rr.BarChart(view.average, abscissa=view.angle, widths=[step], color=(44, 160, 44)))
         rec.log("tsa/residual", rr.BarChart(view.residual, abscissa=view.angle, widths=[step], color=(214, 39, 40)))
         values = dv.indicator_values(view, self._reference)
-        if end <= REFERENCE_TIME + 0.5 * PERIOD:
+        if end <= (self._start or 0.0) + REFERENCE_TIME + 0.5 * PERIOD:
             self._reference.append(view.residual)
         for key in ("fm4", "na4", "ser"):
             value = getattr(values, key)
