@@ -34,7 +34,7 @@ import numpy as np
 from gear_rig_sim.model.channels import INDEX
 from gear_rig_sim.model.params import Parameters
 from gear_rig_sim.viewer import diagnosis_views as dv
-from gear_rig_sim.viewer.scene import TIMELINE
+from gear_rig_sim.viewer.timeline import TIMELINE
 
 if TYPE_CHECKING:
     import rerun.blueprint as rrb

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from gear_rig_sim.viewer.scene import TIMELINE
+from gear_rig_sim.viewer.timeline import TIMELINE
 
 
 def read_rrd(path: str | Path) -> dict[str, dict[str, Sequence[Any]]]:

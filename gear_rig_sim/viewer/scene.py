@@ -27,11 +27,11 @@ import numpy as np
 from gear_rig_sim.model.channels import INDEX
 from gear_rig_sim.model.params import Parameters
 from gear_rig_sim.viewer import gear_profile as gp
+from gear_rig_sim.viewer.timeline import TIMELINE
 
 if TYPE_CHECKING:
     import rerun.blueprint as rrb
 
-TIMELINE = "sim_time"
 #: The blueprint's tabs, in order.
 TABS = ("Rig", "Diagnosis")
 #: Default width of the time-series plots around the time cursor, s.
