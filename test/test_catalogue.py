@@ -22,10 +22,6 @@ from gear_rig_sim.recording import catalogue, dataset
 from gear_rig_sim.recording.catalogue import open_sweep
 from gear_rig_sim.sweeps.sweep import run_sweep
 
-pytest.importorskip("pandas")
-pytest.importorskip("pyarrow")
-pytest.importorskip("h5py")
-
 SCENARIO = """
     name: catalogue
     duration: 0.03

@@ -149,7 +149,6 @@ def silent_scheduler() -> Iterator[str]:
 
 @pytest.mark.integration
 def test_a_scheduler_that_never_answers_is_refused_within_its_timeout(tmp_path: Path, silent_scheduler: str) -> None:
-    pytest.importorskip("distributed")
     scenario = _write(tmp_path / "s.yaml", HOSTILE)
     out = tmp_path / "out"
     started = time.monotonic()
@@ -179,8 +178,8 @@ def _closed_port() -> int:
 def test_a_bad_scheduler_is_refused_before_anything_is_written(
     tmp_path: Path, cli: Callable[..., Done], address: str | None, problem: str
 ) -> None:
-    dask = pytest.importorskip("dask")
-    pytest.importorskip("distributed")
+    import dask
+
     scenario = _write(tmp_path / "s.yaml", HOSTILE)
     out = tmp_path / "out"
     address = address or f"tcp://127.0.0.1:{_closed_port()}"

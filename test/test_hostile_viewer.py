@@ -25,8 +25,6 @@ from test_viewer_web import server_pids, serving
 from gear_rig_sim.viewer import modes
 from gear_rig_sim.viewer.rrd import read_rrd
 
-pytest.importorskip("rerun")
-
 #: Deadline of each wait, wall s: generous, reached only by a process that hangs.
 DEADLINE = 60.0
 #: A short batch run: it would finish quickly if it were not refused.

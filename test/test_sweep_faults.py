@@ -254,7 +254,8 @@ def test_a_stale_lock_is_taken_over_and_a_foreign_one_refused(
 
 
 def test_a_memory_url_is_refused_for_process_executors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    fsspec = pytest.importorskip("fsspec")
+    import fsspec
+
     scenario = _write(tmp_path / "s.yaml", TINY)
     url = "memory://gear_rig_sim_faults/runs"
     assert main(["sweep", str(scenario), "--out", url]) == 2
@@ -262,7 +263,6 @@ def test_a_memory_url_is_refused_for_process_executors(tmp_path: Path, capsys: p
     assert url in line and "local executor" in line and "other processes" in line
     with pytest.raises(ConfigError, match="memory://"):
         run_sweep(scenario, url, executor="dask", progress=None)
-    pytest.importorskip("distributed")
     from gear_rig_sim.sweeps.dask_executor import DaskExecutor
 
     with pytest.raises(ConfigError, match="dask executor"):
@@ -435,8 +435,8 @@ def test_the_watchdog_alone_ends_a_worker_whose_parent_died(tmp_path: Path) -> N
 @pytest.fixture
 def moto(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Iterator[Any]:
     """A moto S3 server on 127.0.0.1 with dummy credentials (a ThreadedMotoServer, started)."""
-    server_module = pytest.importorskip("moto.server")
-    pytest.importorskip("s3fs")
+    import moto.server as server_module
+
     for name in list(os.environ):
         if name.startswith("AWS_") or name.lower() in ("http_proxy", "https_proxy", "all_proxy"):
             monkeypatch.delenv(name)

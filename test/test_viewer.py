@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from rerun.chunk import RrdReader
 
 from gear_rig_sim.errors import GearRigError
 from gear_rig_sim.model.channels import INDEX
@@ -17,9 +18,6 @@ from gear_rig_sim.model.simulator import SampleBlock, Simulator
 from gear_rig_sim.viewer import modes, scene
 from gear_rig_sim.viewer.rrd import read_rrd
 from gear_rig_sim.viewer.sink import DEFAULT_DISPLAY_RATE, DEFAULT_FRAME_RATE, RerunSink
-
-rerun = pytest.importorskip("rerun")
-from rerun.chunk import RrdReader
 
 
 # ---------------------------------------------------------------------------------- modes
