@@ -186,21 +186,16 @@ def test_exit_statuses_through_a_real_process(tmp_path: Path) -> None:
     assert len(done.stderr.strip().splitlines()) == 1 and not (tmp_path / "c.csv").exists()
 
 
-@pytest.mark.integration
-@pytest.mark.parametrize(
-    "signum", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP], ids=["SIGINT", "SIGTERM", "SIGHUP"]
-)
-def test_a_signal_ends_a_recording_with_130_and_a_complete_file(tmp_path: Path, signum: int) -> None:
-    from gear_rig_sim.recording import dataset
-
-    out = tmp_path / "long.mcap"
+def _signalled_simulate(out: Path, duration: str, signum: int, ready: Callable[[], bool]) -> tuple[int, str]:
+    """``simulate --duration DURATION --out OUT`` in its own process, sent ``signum`` once
+    ``ready()``; its exit status and stderr."""
     proc = subprocess.Popen(
-        [sys.executable, "-m", "gear_rig_sim.cli", "simulate", "--duration", "1000", "--quiet", "--out", str(out)],
+        [sys.executable, "-m", "gear_rig_sim.cli", "simulate", "--duration", duration, "--quiet", "--out", str(out)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
     try:
         end = time.monotonic() + 60.0
-        while not (out.exists() and out.stat().st_size > 100_000):  # a chunk of samples is on disk
+        while not ready():
             assert proc.poll() is None and time.monotonic() < end, proc.stderr.read() if proc.stderr else ""
             time.sleep(0.02)
         proc.send_signal(signum)
@@ -209,7 +204,20 @@ def test_a_signal_ends_a_recording_with_130_and_a_complete_file(tmp_path: Path, 
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-    assert proc.returncode == 130, err
+    return proc.returncode, err
+
+
+@pytest.mark.integration
+@pytest.mark.parametrize(
+    "signum", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP], ids=["SIGINT", "SIGTERM", "SIGHUP"]
+)
+def test_a_signal_ends_a_recording_with_130_and_a_complete_file(tmp_path: Path, signum: int) -> None:
+    from gear_rig_sim.recording import dataset
+
+    out = tmp_path / "long.mcap"
+    # a chunk of samples is on disk
+    returncode, err = _signalled_simulate(out, "1000", signum, lambda: out.exists() and out.stat().st_size > 100_000)
+    assert returncode == 130, err
     assert "Traceback" not in err
     ds = dataset.load(out)
     assert ds.complete and 0 < len(ds) < 1000 * 50_000
@@ -222,23 +230,12 @@ def test_a_signal_during_a_tabular_run_leaves_no_file(tmp_path: Path, suffix: st
     """SIGTERM and SIGHUP end a CSV or NPZ run as Ctrl-C does: status 130, one line, neither
     the file nor its hidden temporary (``.NAME.*.part``) left."""
     out = tmp_path / f"long{suffix}"
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "gear_rig_sim.cli", "simulate", "--duration", "30", "--quiet", "--out", str(out)],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    # the run is under way: the CSV's temporary file has data, the NPZ's exists (written at the end)
+    least = 100_000 if suffix == ".csv" else -1
+    returncode, err = _signalled_simulate(
+        out, "30", signum, lambda: any(p.stat().st_size > least for p in tmp_path.glob(".*.part"))
     )
-    try:
-        end = time.monotonic() + 60.0
-        # the run is under way: the CSV's temporary file has data, the NPZ's exists (written at the end)
-        while not any(p.stat().st_size > (100_000 if suffix == ".csv" else -1) for p in tmp_path.glob(".*.part")):
-            assert proc.poll() is None and time.monotonic() < end, proc.stderr.read() if proc.stderr else ""
-            time.sleep(0.02)
-        proc.send_signal(signum)
-        _, err = proc.communicate(timeout=30)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    assert proc.returncode == 130 and err.strip() == "gear-rig-sim: interrupted", err
+    assert returncode == 130 and err.strip() == "gear-rig-sim: interrupted", err
     assert list(tmp_path.iterdir()) == []
 
 
