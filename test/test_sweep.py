@@ -115,6 +115,36 @@ def test_a_bad_override_fails_that_run_only(tmp_path: Path) -> None:
     assert not result.ok
 
 
+
+@pytest.mark.integration
+def test_a_slow_manifest_is_rewritten_less_often_than_runs_finish(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Each rewrite writes every row, so one per run would make a large sweep's client quadratic:
+    while runs finish, rewriting takes at most MANIFEST_SHARE of the client's time. Here a
+    rewrite takes 40 ms and 24 runs of 1 ms finish ~20 ms apart: a handful of rewrites, the
+    last one with every run done."""
+    from gear_rig_sim.sweeps import sweep
+
+    writes: list[int] = []
+    real = sweep.write_manifest
+
+    def slow(out: object, rows: list[dict[str, object]]) -> None:
+        time.sleep(0.04)
+        writes.append(sum(row["status"] == DONE for row in rows))
+        real(out, rows)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(sweep, "write_manifest", slow)
+    body = "name: many\nduration: 0.001\ngrid:\n  load.drive_torque: [" + ", ".join(
+        f"{20 + i}.0" for i in range(24)
+    ) + "]\n"
+    result = run_sweep(_scenario(tmp_path, body), tmp_path / "out", workers=1, progress=None)
+    assert result.ok and len(result.rows) == 24
+    assert 2 <= len(writes) <= 12, writes  # one per run would be 26 (the start, each run, the end)
+    assert writes[-1] == 24
+    assert [row["status"] for row in read_manifest(tmp_path / "out")] == [DONE] * 24
+
+
 _SWEEP_SCRIPT = textwrap.dedent(
     """
     import sys

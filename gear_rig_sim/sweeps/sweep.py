@@ -29,8 +29,12 @@ still spell alike told apart by a digest, so names stay file-safe and unique (al
 in worker processes (one per core by default) and keeps ``DIR/manifest.json`` and
 ``DIR/manifest.csv`` (:mod:`gear_rig_sim.sweeps.manifest`; one row per run: file, labels,
 overrides, duration, status, message, samples, wall time, key, scenario), rewritten atomically
-after every run. A run is written under a temporary name and renamed when complete, so a final
-name always holds a complete file. A sweep holds a
+after a run once 1/:data:`MANIFEST_SHARE` times the last rewrite's time has passed since it,
+and at the end: after every run of a small sweep, less often in a large one (each rewrite writes
+every row, 30 ms at 1,000 rows: one per run made the client's work grow with the square of the
+runs). A run finished since the last rewrite is found complete on resume and kept. A run is
+written under a temporary name and renamed when complete, so a final name always holds a
+complete file. A sweep holds a
 lock on its output (:mod:`gear_rig_sim.sweeps.lock`) from before it touches a file, so a second
 sweep there is refused, and an output holds one scenario (a manifest of another is refused, as
 is one that does not read as a manifest: it is never replaced). Restarting a sweep checks every
@@ -57,6 +61,7 @@ import math
 import os
 import re
 import sys
+import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -76,6 +81,8 @@ from gear_rig_sim.yaml12 import MAX_YAML_BYTES, MAX_YAML_DEPTH, load_yaml_file
 #: Deepest nesting of a scenario or base parameter file (the YAML reader's bound; its other
 #: bounds, :mod:`gear_rig_sim.yaml12`'s, apply too).
 MAX_DEPTH = MAX_YAML_DEPTH
+#: While runs finish, rewriting the manifest takes at most this share of the client's time.
+MANIFEST_SHARE = 0.05
 #: Largest scenario file, bytes (a base parameter file: any parameter file's, ``MAX_YAML_BYTES``).
 MAX_SCENARIO_BYTES = 16 * 2**20
 #: Most runs in one scenario.
@@ -462,8 +469,14 @@ def _sweep(
         say(note)
     result.rows, result.skipped, todo, redone = plan.rows, plan.skipped, plan.todo, plan.redone
 
+    saved = cost = 0.0  # when the manifest was last written, and how long that took (s)
+
     def save() -> None:
+        nonlocal saved, cost
+        start = time.monotonic()
         _stored(out, lambda: write_manifest(out, result.rows), f"write {MANIFEST_JSON}")
+        saved = time.monotonic()
+        cost = saved - start
 
     _stored(out, out.remove_partials, "remove stale temporary files")
     save()
@@ -486,7 +499,8 @@ def _sweep(
                 if row["name"] in redone:
                     row = _with_note(row, redone[row["name"]])
                 result.rows[position[row["name"]]] = row
-                save()
+                if time.monotonic() - saved >= cost / MANIFEST_SHARE:
+                    save()
                 bar(total - result.count(PENDING), total, failed())
     except KeyboardInterrupt:
         _stored(out, out.remove_partials, "remove temporary files")
@@ -496,6 +510,7 @@ def _sweep(
         save()
         bar.finish(total - result.count(INTERRUPTED), total, failed())
         raise
+    save()
     # what workers that died mid-run left (their runs were redone)
     _stored(out, out.remove_partials, "remove temporary files")
     return result
@@ -504,6 +519,7 @@ def _sweep(
 __all__ = [
     "MANIFEST_CSV",
     "MANIFEST_JSON",
+    "MANIFEST_SHARE",
     "MAX_DEPTH",
     "MAX_NAME",
     "MAX_RUNS",
