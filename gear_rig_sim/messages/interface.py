@@ -15,6 +15,7 @@ of the sample the message describes), the same time ``/clock`` publishes.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -187,9 +188,19 @@ MESSAGE_TYPES: tuple[str, ...] = (
 )
 
 
+@functools.lru_cache(maxsize=64)
 def type_hash(msgtype: str) -> str:
-    """RIHS01 type hash (``RIHS01_<64 hex>``) of a Jazzy message type."""
+    """RIHS01 type hash (``RIHS01_<64 hex>``) of a Jazzy message type (worked out once per
+    process: every recording's channels and every DDS topic ask)."""
     return str(TYPESTORE.hash_rihs01(msgtype))
+
+
+@functools.lru_cache(maxsize=64)
+def message_definition(msgtype: str) -> str:
+    """The ``ros2msg`` definition text of a Jazzy message type, its dependencies appended (an
+    MCAP schema's data, as rosbag2 writes it); once per process."""
+    text, _ = TYPESTORE.generate_msgdef(msgtype, ros_version=2)
+    return str(text)
 
 
 def time_msg(t: float) -> Any:
@@ -452,6 +463,7 @@ __all__ = [
     "header",
     "imu_msg",
     "joint_state_msg",
+    "message_definition",
     "quantity_messages",
     "resolve_topic",
     "signals_block",

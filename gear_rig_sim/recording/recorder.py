@@ -52,7 +52,7 @@ from typing import IO, Any, TypeVar
 from gear_rig_sim import __version__
 from gear_rig_sim.errors import RecorderError
 from gear_rig_sim.messages.cdr import serialize
-from gear_rig_sim.messages.interface import TYPESTORE
+from gear_rig_sim.messages.interface import TYPESTORE, message_definition
 from gear_rig_sim.recording.mcapfile import ZSTD_LEVEL, McapFileWriter
 from gear_rig_sim.recording.rosbag2 import channel_metadata, offered_qos, serialized_metadata
 from gear_rig_sim.worker import Worker, WorkerError
@@ -278,8 +278,8 @@ class Recorder:
         profiles = qos if qos is not None else offered_qos()
         schema_id = self._schemas.get(msgtype)
         if schema_id is None:
-            text, _ = TYPESTORE.generate_msgdef(msgtype, ros_version=2)
-            schema_id = self._call(lambda w: w.add_schema(msgtype, "ros2msg", text.encode()))
+            text = message_definition(msgtype).encode()
+            schema_id = self._call(lambda w: w.add_schema(msgtype, "ros2msg", text))
             self._schemas[msgtype] = schema_id
         metadata = channel_metadata(msgtype, profiles)
         channel_id = self._call(lambda w: w.add_channel(topic, "cdr", schema_id, metadata))

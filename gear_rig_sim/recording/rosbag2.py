@@ -22,7 +22,7 @@ from typing import Any, Protocol
 import yaml
 
 from gear_rig_sim import __version__
-from gear_rig_sim.messages.interface import TYPESTORE
+from gear_rig_sim.messages.interface import type_hash
 from gear_rig_sim.model.params import SCHEMA
 
 #: The ROS distribution the files claim (the type store's).
@@ -94,7 +94,7 @@ def channel_metadata(msgtype: str, qos: Sequence[Mapping[str, Any]]) -> dict[str
     """The metadata of an MCAP channel as rosbag2 writes it: offered QoS (YAML) and type hash."""
     return {
         "offered_qos_profiles": _qos_yaml(json.dumps([dict(p) for p in qos])),
-        "topic_type_hash": TYPESTORE.hash_rihs01(msgtype),
+        "topic_type_hash": type_hash(msgtype),
     }
 
 
@@ -131,7 +131,7 @@ def serialized_metadata(
                     "type": t.msgtype,
                     "serialization_format": "cdr",
                     "offered_qos_profiles": [dict(p) for p in t.qos],
-                    "type_description_hash": TYPESTORE.hash_rihs01(t.msgtype),
+                    "type_description_hash": type_hash(t.msgtype),
                 },
                 "message_count": count,
             }
