@@ -8,6 +8,7 @@ spell a value of the parameter's type, YAML 1.2's way).
 from __future__ import annotations
 
 import difflib
+import functools
 import math
 import re
 from collections.abc import Iterable
@@ -56,8 +57,10 @@ def section(index: int = 0, **defaults: Any) -> Any:
     return field(metadata={"defaults": defaults, "index": index})
 
 
+@functools.lru_cache(maxsize=8)
 def section_types(root: type) -> dict[str, type]:
-    """Section name → its dataclass, read off the annotations of ``root`` (the parameter set)."""
+    """Section name → its dataclass, read off the annotations of ``root`` (the parameter set;
+    once per process: every parameter set built asks). Do not change the dict returned."""
     hints = get_type_hints(root)
     return {f.name: hints[f.name] for f in fields(root) if "defaults" in f.metadata}
 
