@@ -4,7 +4,9 @@
 
 For each model at the default dt = 1e-6 s: ns per Newmark step (best and median of N repeats
 of S simulated seconds, steady running after a 0.05 s warm-up, the output samples included)
-against the performance target (60 ns/step for ``new``, median) and the real-time factor; then the
+against the performance target (60 ns/step for ``new``, median) and the real-time factor; the
+plain C anchor of the ``new`` model (bench/anchor.py: ``cc -O3``, fixed-point Newmark corrector,
+the same parameters, warm-up and repeats) and the new model's ns/step over the anchor's; then the
 JIT start-up in fresh processes (cold: empty numba cache; warm: the cache just written); then
 the slow NumPy reference of the same step (gear_rig_sim.model.reference) as the in-run baseline.
 
@@ -36,6 +38,7 @@ from typing import Any
 
 import numba
 import numpy as np
+from anchor import AnchorUnavailable, anchor_ns_per_step
 
 from gear_rig_sim.model import dynamics as dyn
 from gear_rig_sim.model.params import default_params
@@ -244,14 +247,22 @@ def main() -> None:
     print(f"dt = {dt:g} s, {args.repeats} x {args.seconds} s simulated per model, best repeat")
     print(f"{'model':<10} {'ns/step':>9} {'median':>8} {'real-time factor':>17} {'Newton it/step':>15} "
           f"{'reference ns/step':>18} {'speed-up':>9}")
-    medians = {}
+    medians, bests = {}, {}
     for model in ("new", "previous", "torsional"):
-        ns, medians[model], iters = kernel_ns_per_step(model, args.seconds, args.repeats)
+        bests[model], medians[model], iters = kernel_ns_per_step(model, args.seconds, args.repeats)
+        ns = bests[model]
         ref_ns = reference_ns_per_step(model, args.reference_steps)
         print(f"{model:<10} {ns:9.1f} {medians[model]:8.1f} {dt * 1e9 / ns:17.1f} {iters:15.3f} {ref_ns:18.0f} "
               f"{ref_ns / ns:9.0f}")
     print(f"target: new model <= {TARGET_NS:g} ns/step (median): {medians['new']:.1f} -> "
           f"{'met' if medians['new'] <= TARGET_NS else 'NOT met'}")
+    try:
+        c_best, c_median = anchor_ns_per_step(default_params(), args.seconds, args.repeats)
+        print(f"C anchor (cc -O3, new model, fixed-point Newmark; bench/anchor.py): {c_best:.1f} ns/step best, "
+              f"{c_median:.1f} median; new model / C anchor: {medians['new'] / c_median:.2f}x (median), "
+              f"{bests['new'] / c_best:.2f}x (best)")
+    except AnchorUnavailable as error:
+        print(f"C anchor: not measured ({error})")
     with tempfile.TemporaryDirectory() as cache:
         cold = startup_seconds(cache)
         warm = startup_seconds(cache)
