@@ -8,7 +8,11 @@ Usage: ``python bench/bench_factory.py [--runs 100] [--workers 2] [--channels al
    run (``record_simulation``'s CPU time minus those: MCAP framing, file writes, threads);
 2. end to end: ``gear-rig-sim sweep`` of a scaled grid of the diagnosis scenario's kind
    (healthy, crack 25/50/75 %, chip 30 %; loads 15-45 N m; seeds) with ``--workers``
-   processes; runs per minute, and the time 1000 such runs would take at that rate.
+   processes; runs per minute, and the time 1000 such runs would take at that rate;
+3. against the plain C anchor (bench/anchor.py): the anchor's time for one healthy 1 s run of
+   the same parameters (45 N m, from their steady state; steps x its ns/step) spread over the
+   workers, against the sweep's wall time per run (goal <= 0.7). The anchor has no speed
+   controller and no brake: with a file that drives in speed mode the line says so instead.
 
 ``--config FILE`` (e.g. ``config/realistic.yaml``) makes the runs on that parameter file (the
 scenario's ``base:``) with its own sensor chain; the loads are then the brake's torque where the
@@ -34,6 +38,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+
+from anchor import AnchorUnavailable, run_anchor
 
 from gear_rig_sim.messages.schedule import MessageSchedule
 from gear_rig_sim.model.channels import samples_in
@@ -131,6 +137,17 @@ def scenario(runs: int, channels: str, folder: Path, config: Path | None = None)
     return path
 
 
+def anchor_seconds_per_run(config: Path | None) -> float | None:
+    """Seconds the C anchor takes for one healthy 1 s run of the factory's parameters at 45 N m
+    from their steady state (steps x ns per step); ``None`` where the file drives in speed mode."""
+    params = load_params(config, {**shared(config), "load.drive_torque": LOADS[-1]})
+    if params.drive.mode == "speed":
+        return None
+    sim = Simulator(params)  # its steady start state, passed to the anchor as numbers
+    run = run_anchor(params, 1.0, 0.0, params.decimation, [*sim.positions(), *sim.velocities()])
+    return run.steps * run.ns_per_step * 1e-9
+
+
 def _children_cpu() -> float:
     usage = resource.getrusage(resource.RUSAGE_CHILDREN)
     return usage.ru_utime + usage.ru_stime
@@ -209,6 +226,18 @@ def main(argv: list[str] | None = None) -> int:
               "on 2 free cores")
         print(f"1000 runs at that rate: {1000 / rate:.1f} min; target <= 3 min (333 runs per minute): "
               f"{'met' if rate >= 1000 / 3 else 'NOT met'}")
+        try:
+            anchor_s = anchor_seconds_per_run(args.config)
+        except AnchorUnavailable as error:
+            print(f"C anchor: not measured ({error})")
+        else:
+            if anchor_s is None:
+                print("C anchor: not comparable (the file drives in speed mode; the anchor has no speed controller)")
+            else:
+                wall = 60.0 / rate
+                print(f"C anchor (cc -O3): {anchor_s:.3f} s per 1 s run; sweep wall per run {wall:.3f} s; "
+                      f"sweep wall per run / (C anchor per run / workers) = {wall / (anchor_s / args.workers):.2f} "
+                      "(goal <= 0.7)")
     return 0
 
 
