@@ -31,7 +31,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from gear_rig_sim.model.params import Parameters, default_params
+from gear_rig_sim.errors import ConfigError
+from gear_rig_sim.model.params import Parameters
+from gear_rig_sim.ros.params_file import load_params
 
 SOURCE = Path(__file__).resolve().parent / "anchor" / "gear_anchor.c"
 COMPILERS = ("cc", "gcc", "clang")
@@ -124,18 +126,14 @@ def main() -> int:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--dt", type=float, help="time step, s (default: the parameters')")
     args = parser.parse_args()
-    params = default_params()
-    if args.config is not None:
-        from gear_rig_sim.ros.params_file import load_params
-
-        params = load_params(args.config, {})
-    if args.dt is not None:
-        params = params.with_overrides({"integrator.dt": args.dt})
     try:
+        params = load_params(args.config, {} if args.dt is None else {"integrator.dt": args.dt})
+        if params.drive.mode == "speed":
+            raise ConfigError("drive.mode", "the C anchor has no speed controller (drive.mode must be torque)")
         best, median = anchor_ns_per_step(params, args.seconds, args.repeats)
         run = run_anchor(params, args.seconds, 0.05)
-    except AnchorUnavailable as error:
-        print(error, file=sys.stderr)
+    except (AnchorUnavailable, ConfigError, RuntimeError) as error:
+        print(f"anchor: {error}", file=sys.stderr)
         return 2
     print(f"C anchor (cc -O3), dt = {params.integrator.dt:g} s, {args.repeats} x {args.seconds} s after 0.05 s: "
           f"{best:.1f} ns/step best, {median:.1f} median, {run.iterations_per_step:.2f} iterations/step")
