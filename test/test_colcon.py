@@ -33,8 +33,9 @@ ROSDEP_KEYS = {
 }
 #: Run as tools by the tests (``python -m ...``), not imported.
 TEST_TOOLS = {"mypy", "ruff", "colcon_core", "moto"}  # moto: its S3 server process
-#: The project's own modules, and the test modules (one test file imports another's helpers).
-OWN = {"gear_rig_sim", *(path.stem for path in (ROOT / "test").glob("*.py"))}
+#: The project's own modules, the test modules (one test file imports another's helpers) and the
+#: benchmarks' (test_c_anchor runs bench/anchor.py's C anchor).
+OWN = {"gear_rig_sim", *(path.stem for folder in ("test", "bench") for path in (ROOT / folder).glob("*.py"))}
 FAST_TIER = "not slow and not integration and not linter"
 #: colcon beside this interpreter (the venv's), or on PATH.
 COLCON = str(Path(sys.executable).with_name("colcon")) if Path(sys.executable).with_name("colcon").exists() \
