@@ -166,11 +166,27 @@ def test_template_cdr_is_rosbags_byte_for_byte(n: int, rows: tuple[int, ...] | N
     for t0 in (0.0, 12.345678901, 4000.5):
         data = 1e3 * rng.standard_normal((N_CHANNELS, n))
         data[0] = t0 + 2e-5 * np.arange(n)
+        data[1:, 0] = np.resize([np.nan, -0.0, np.inf, -np.inf], N_CHANNELS - 1)  # bits rosbags keeps too
         messages = schedule.messages(data, 0)
         assert {o.key for o in messages} >= {"signals", "accel", "accel_housing", "joint_states", "clock"}
         for out in messages:
             msgtype = m.TOPICS[out.key].msgtype
-            assert cdr.serialize(out.msg, msgtype) == bytes(m.TYPESTORE.serialize_cdr(out.msg, msgtype)), out.key
+            rosbags = bytes(m.TYPESTORE.serialize_cdr(out.msg, msgtype))
+            assert cdr.serialize(out.msg, msgtype) == rosbags, out.key
+            assert out.cdr == rosbags, out.key  # packed from the samples (per-quantity topics, ~/signals)
+        # the values made on demand are those of the message builders
+        quantities = [o for o in messages if o.key in m.QUANTITY_FIELDS]
+        columns = range(0, n, schedule.stride)
+        built = [(key, msg) for c in columns for key, msg in m.quantity_messages(data, c).items()]
+        assert [o.key for o in quantities] == [key for key, _ in built]
+        for out, (_, msg) in zip(quantities, built, strict=True):
+            assert bytes(m.TYPESTORE.serialize_cdr(out.msg, m.TOPICS[out.key].msgtype)) == bytes(
+                m.TYPESTORE.serialize_cdr(msg, m.TOPICS[out.key].msgtype)
+            ), out.key
+        signals = next(o for o in messages if o.key == "signals")
+        assert bytes(m.TYPESTORE.serialize_cdr(signals.msg, m.TOPICS["signals"].msgtype)) == bytes(
+            m.TYPESTORE.serialize_cdr(m.signals_msg(data, schedule.rows), m.TOPICS["signals"].msgtype)
+        )
 
 
 def test_template_cdr_refuses_a_fixed_array_of_the_wrong_length() -> None:

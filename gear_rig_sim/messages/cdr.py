@@ -10,6 +10,12 @@ into a copy of it with precompiled :mod:`struct` formats (``~/signals``: the tem
 and the block's bytes). The bytes are rosbags' own, byte for byte (``test_messages.py`` compares
 them on random values); any other type goes through rosbags.
 
+The live rig's per-quantity topics skip the message values altogether: :func:`quantity_cdr`
+packs a sample's numbers between the fixed bytes of its topic's template in one
+:meth:`struct.Struct.pack` call (the value is only made where a reader asks for it,
+:class:`~gear_rig_sim.messages.schedule.Outgoing`), and :func:`signals_cdr` joins the
+``~/signals`` prefix and a block's bytes.
+
 CDR (OMG DDS-XTypes 1.3, 7.4.1; little-endian, encapsulation ``00 01 00 00``): a primitive is
 aligned to its size from the end of the encapsulation header, a string is a uint32 length
 (with its NUL) and the bytes, a sequence a uint32 count and the elements.
@@ -18,10 +24,12 @@ aligned to its size from the end of the encapsulation header, a string is a uint
 from __future__ import annotations
 
 import struct
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
+from gear_rig_sim.messages import interface as msgs
 from gear_rig_sim.messages.interface import TYPESTORE
 
 _ENCAPSULATION = b"\x00\x01\x00\x00"  # CDR, little-endian
@@ -101,6 +109,69 @@ def _signals(msg: Any) -> bytes:
     return b"".join((prefix, data.data.cast("B")))  # one copy of the block
 
 
+class _Packer:
+    """One per-quantity topic's CDR as ``struct`` fields: the stamp and the sample's numbers
+    between the template's fixed bytes (the frame id, the names, the constant fields)."""
+
+    def __init__(self, key: str) -> None:
+        msg = msgs.quantity_message(key, 0.0, [0.0] * len(msgs.QUANTITY_FIELDS[key]))
+        whole = _rosbags(msg, msgs.TOPICS[key].msgtype)
+        self.fixed: tuple[bytes, ...]
+        if key == "accel" or key == "accel_housing":
+            at = len(whole) - _IMU_DOUBLES  # the doubles end the message (see _imu)
+            # the stamp, ω.z (the pinion speed; 0 on the housing, kept fixed), a.x, a.y
+            self.fixed = (whole[_HEADER_AT + 8 : at + 120], whole[at + 128 : at + 200], whole[at + 216 :])
+            self.speed = key == "accel"
+            layout = f"{len(self.fixed[0])}sd{len(self.fixed[1])}s2d{len(self.fixed[2])}s"
+        elif key == "joint_states":
+            end = len(whole)  # position, velocity, effort: 2 doubles each, 8 bytes between (see _joint_state)
+            self.fixed = (whole[_HEADER_AT + 8 : end - 64], whole[end - 48 : end - 40], whole[end - 24 : end - 16])
+            layout = f"{len(self.fixed[0])}s2d8s2d8s2d"
+        else:  # std_msgs/Float64
+            self.fixed = ()
+            layout = "d"
+        self.struct = struct.Struct(f"<4s{'iI' if self.fixed else ''}{layout}")
+        self.key = key
+
+    def pack(self, stamp: int, values: Sequence[float]) -> bytes:
+        """The CDR of the message of a sample stamped ``stamp`` (ns) with ``values`` (floats in
+        the order of :data:`~gear_rig_sim.messages.interface.QUANTITY_FIELDS`)."""
+        if not self.fixed:
+            return self.struct.pack(_ENCAPSULATION, values[0])
+        sec, nanosec = divmod(stamp, 1_000_000_000)
+        a = self.fixed
+        if self.key == "joint_states":
+            p1, p2, v1, v2, e1, e2 = values
+            return self.struct.pack(_ENCAPSULATION, sec, nanosec, a[0], p1, p2, a[1], v1, v2, a[2], e1, e2)
+        return self.struct.pack(
+            _ENCAPSULATION, sec, nanosec, a[0], values[2] if self.speed else 0.0, a[1], values[0], values[1], a[2]
+        )
+
+
+_packers: dict[str, _Packer] = {}
+
+
+def quantity_cdr(key: str, stamp: int, values: Sequence[float]) -> bytes:
+    """``serialize(quantity_message(key, stamp / 1e9, values))`` without the message value:
+    the per-quantity topic ``key``'s CDR for a sample stamped ``stamp`` ns (the stamp's
+    ``time_msg``) whose channels have ``values`` (Python floats)."""
+    packer = _packers.get(key)
+    if packer is None:
+        packer = _packers[key] = _Packer(key)
+    return packer.pack(stamp, values)
+
+
+def signals_cdr(label: str, block: np.ndarray) -> bytes:
+    """``serialize(signals_msg(...))`` of a C-contiguous float64 block ``[channel, sample]``
+    whose channels ``label`` names, without the message value."""
+    count, n = block.shape
+    key = ("signals", ((label, count, count * n), (msgs.SAMPLES_LABEL, n, n)), 0, count * n)
+    prefix = _templates.get(key)
+    if prefix is None:
+        prefix = _template(key, msgs.signals_array_msg(label, block), "std_msgs/msg/Float64MultiArray", 8 * block.size)
+    return b"".join((prefix, block.data.cast("B")))
+
+
 def serialize(msg: Any, msgtype: str) -> bytes:
     """``TYPESTORE.serialize_cdr(msg, msgtype)``, from a template where the type allows."""
     if msgtype == "std_msgs/msg/Float64":
@@ -116,4 +187,4 @@ def serialize(msg: Any, msgtype: str) -> bytes:
     return _rosbags(msg, msgtype)
 
 
-__all__ = ["serialize"]
+__all__ = ["quantity_cdr", "serialize", "signals_cdr"]

@@ -225,17 +225,19 @@ def float64_msg(value: float) -> Any:
     return _Float64(data=float(value))
 
 
-def signals_msg(data: np.ndarray, rows: Sequence[int] | None = None) -> Any:
-    """``~/signals``: a block ``data[channel, sample]`` (rows in CHANNELS order) as Float64MultiArray,
-    only its ``rows`` if given (``output.channels``; the label names them)."""
+def signals_rows(data: np.ndarray, rows: Sequence[int] | None = None) -> tuple[str, np.ndarray]:
+    """``~/signals``' label and C-contiguous float64 block of a sample block ``data[channel,
+    sample]`` (rows in CHANNELS order), only its ``rows`` if given (``output.channels``)."""
     if data.ndim != 2 or data.shape[0] != N_CHANNELS:
         raise ValueError(f"a sample block must have shape ({N_CHANNELS}, n), not {data.shape}")
-    label, count = CHANNELS_LABEL, N_CHANNELS
-    if rows is not None:
-        data = data[list(rows)]
-        label, count = ",".join(CHANNELS[r] for r in rows), len(rows)
-    block = np.ascontiguousarray(data, dtype=np.float64)
-    n = block.shape[1]
+    if rows is None:
+        return CHANNELS_LABEL, np.ascontiguousarray(data, dtype=np.float64)
+    return ",".join(CHANNELS[r] for r in rows), np.ascontiguousarray(data[list(rows)], dtype=np.float64)
+
+
+def signals_array_msg(label: str, block: np.ndarray) -> Any:
+    """``~/signals`` of a C-contiguous block ``[channel, sample]`` whose channels ``label`` names."""
+    count, n = block.shape
     layout = _Layout(
         dim=[
             _Dim(label=label, size=count, stride=count * n),
@@ -244,6 +246,12 @@ def signals_msg(data: np.ndarray, rows: Sequence[int] | None = None) -> Any:
         data_offset=0,
     )
     return _Float64MultiArray(layout=layout, data=block.reshape(-1))
+
+
+def signals_msg(data: np.ndarray, rows: Sequence[int] | None = None) -> Any:
+    """``~/signals``: a block ``data[channel, sample]`` (rows in CHANNELS order) as Float64MultiArray,
+    only its ``rows`` if given (``output.channels``; the label names them)."""
+    return signals_array_msg(*signals_rows(data, rows))
 
 
 def signals_block(msg: Any) -> tuple[tuple[str, ...], np.ndarray]:
@@ -398,31 +406,43 @@ def from_fields(obj: Any, msgtype: str) -> Any:
     return TYPESTORE.types[msgtype](**kwargs)
 
 
+#: The per-quantity topics and, after the sample's time ``t``, the channels each one's message
+#: carries, in the order :func:`quantity_message` takes them.
+QUANTITY_FIELDS: dict[str, tuple[str, ...]] = {
+    "pressure_angle": ("pressure_angle",),
+    "contact_ratio": ("contact_ratio",),
+    "mesh_deformation": ("mesh_deformation",),
+    "accel": ("accel_r", "accel_t", "dtheta1"),
+    "accel_housing": ("accel_housing_x", "accel_housing_y"),
+    "joint_states": ("theta1", "theta2", "dtheta1", "dtheta2", "drive_torque", "brake_torque"),
+}
+
 #: The rows :func:`quantity_messages` reads.
-QUANTITY_ROWS: tuple[int, ...] = tuple(INDEX[name] for name in (
-    "t", "pressure_angle", "contact_ratio", "mesh_deformation", "accel_r", "accel_t", "dtheta1",
-    "accel_housing_x", "accel_housing_y", "theta1", "theta2", "dtheta2", "drive_torque", "brake_torque",
+QUANTITY_ROWS: tuple[int, ...] = tuple(dict.fromkeys(
+    INDEX[name] for name in ("t", *(field for fields in QUANTITY_FIELDS.values() for field in fields))
 ))
+
+
+def quantity_message(key: str, t: float, values: Sequence[float]) -> Any:
+    """The message of the per-quantity topic ``key`` for a sample at ``t`` (s) whose channels
+    :data:`QUANTITY_FIELDS` names have ``values``; ``~/joint_states``' effort is the drive
+    torque on the pinion and the brake torque on the gear."""
+    if key == "accel":
+        return imu_msg(t, values[0], values[1], values[2])
+    if key == "accel_housing":
+        return imu_msg(t, values[0], values[1], 0.0, HOUSING_FRAME)
+    if key == "joint_states":
+        return joint_state_msg(t, values[0:2], values[2:4], values[4:6])
+    return float64_msg(values[0])
 
 
 def quantity_messages(data: np.ndarray, column: int) -> dict[str, Any]:
     """The per-quantity topics' messages for one sample (``data[:, column]``) of a sample block
-    ``data[channel, sample]``; ``~/joint_states``' effort is the drive torque on the pinion and
-    the brake torque on the gear (the ``drive_torque``, ``brake_torque`` channels)."""
+    ``data[channel, sample]``."""
     s = data[:, column]
     t = float(s[INDEX["t"]])
     return {
-        "pressure_angle": float64_msg(s[INDEX["pressure_angle"]]),
-        "contact_ratio": float64_msg(s[INDEX["contact_ratio"]]),
-        "mesh_deformation": float64_msg(s[INDEX["mesh_deformation"]]),
-        "accel": imu_msg(t, s[INDEX["accel_r"]], s[INDEX["accel_t"]], s[INDEX["dtheta1"]]),
-        "accel_housing": imu_msg(t, s[INDEX["accel_housing_x"]], s[INDEX["accel_housing_y"]], 0.0, HOUSING_FRAME),
-        "joint_states": joint_state_msg(
-            t,
-            (s[INDEX["theta1"]], s[INDEX["theta2"]]),
-            (s[INDEX["dtheta1"]], s[INDEX["dtheta2"]]),
-            (s[INDEX["drive_torque"]], s[INDEX["brake_torque"]]),
-        ),
+        key: quantity_message(key, t, [s[INDEX[name]] for name in fields]) for key, fields in QUANTITY_FIELDS.items()
     }
 
 
@@ -445,6 +465,7 @@ __all__ = [
     "MESSAGE_TYPES",
     "NODE_NAME",
     "OK",
+    "QUANTITY_FIELDS",
     "QUANTITY_ROWS",
     "SAMPLES_LABEL",
     "SENSOR_FRAME",
@@ -464,10 +485,13 @@ __all__ = [
     "imu_msg",
     "joint_state_msg",
     "message_definition",
+    "quantity_message",
     "quantity_messages",
     "resolve_topic",
+    "signals_array_msg",
     "signals_block",
     "signals_msg",
+    "signals_rows",
     "time_msg",
     "time_to_seconds",
     "type_hash",

@@ -18,8 +18,7 @@ recording cuts its blocks at whole ticks and feeds them through the same schedul
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from functools import cached_property
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -32,23 +31,74 @@ from gear_rig_sim.model.params import Parameters, signal_rows
 from gear_rig_sim.model.sensors import KeptRows
 
 
-@dataclass(frozen=True)
 class Outgoing:
-    """One message for one of the rig's topics."""
+    """One message for one of the rig's topics: its value and its CDR, each made once, when
+    first read.
 
-    key: str  #: the topic's key in :data:`gear_rig_sim.messages.interface.TOPICS`
-    msg: Any  #: a rosbags Jazzy message value
-    stamp: int  #: ns, simulation time of the sample it describes (a recording's log time)
+    A message built from a value (``Outgoing(key, msg, stamp)``) is serialized on demand; the
+    per-quantity topics and ``~/signals`` (:meth:`quantity`, :meth:`signals`) are serialized from
+    the sample's numbers (:func:`~gear_rig_sim.messages.cdr.quantity_cdr`) and their value is
+    only made for a reader of :attr:`msg` (a test, the batch recorder), the same value either way.
+    """
 
-    @cached_property
+    __slots__ = ("_cdr", "_make", "_msg", "key", "stamp")
+
+    def __init__(self, key: str, msg: Any, stamp: int) -> None:
+        self.key = key  #: the topic's key in :data:`gear_rig_sim.messages.interface.TOPICS`
+        self.stamp = stamp  #: ns, simulation time of the sample it describes (a recording's log time)
+        self._msg = msg
+        self._cdr: bytes | None = None
+        self._make: Callable[[], Any] | None = None
+
+    @classmethod
+    def quantity(cls, key: str, stamp: int, t: float, values: list[float]) -> Outgoing:
+        """A per-quantity topic's message of a sample at ``t`` (s, stamped ``stamp`` ns) whose
+        channels (:data:`~gear_rig_sim.messages.interface.QUANTITY_FIELDS`) have ``values``."""
+        out = cls(key, None, stamp)
+        out._cdr = cdr.quantity_cdr(key, stamp, values)
+        out._make = lambda: msgs.quantity_message(key, t, values)
+        return out
+
+    @classmethod
+    def signals(cls, stamp: int, label: str, block: np.ndarray) -> Outgoing:
+        """``~/signals`` of a C-contiguous block whose channels ``label`` names."""
+        out = cls("signals", None, stamp)
+        out._cdr = cdr.signals_cdr(label, block)
+        out._make = lambda: msgs.signals_array_msg(label, block)
+        return out
+
+    @property
+    def msg(self) -> Any:
+        """The message, a rosbags Jazzy message value."""
+        if self._msg is None and self._make is not None:
+            self._msg, self._make = self._make(), None
+        return self._msg
+
+    @property
     def cdr(self) -> bytes:
         """The message as CDR, serialized once for the transport and the recorder alike."""
-        return cdr.serialize(self.msg, msgs.TOPICS[self.key].msgtype)
+        if self._cdr is None:
+            self._cdr = cdr.serialize(self._msg, msgs.TOPICS[self.key].msgtype)
+        return self._cdr
 
 
 def stamp_ns(t: float) -> int:
     """A simulation time (s) as integer nanoseconds."""
     return int(round(t * 1e9))
+
+
+def _quantity_layout() -> tuple[np.ndarray, tuple[tuple[str, slice], ...]]:
+    """The rows a per-quantity sample reads (``t`` first) and each topic's slice of the values
+    after ``t``."""
+    rows = [INDEX[name] for fields in msgs.QUANTITY_FIELDS.values() for name in fields]
+    slices, at = [], 0
+    for key, fields in msgs.QUANTITY_FIELDS.items():
+        slices.append((key, slice(at, at + len(fields))))
+        at += len(fields)
+    return np.array([INDEX["t"], *rows]), tuple(slices)
+
+
+_QUANTITY_ROWS, _QUANTITY_SLICES = _quantity_layout()
 
 
 class MessageSchedule:
@@ -73,15 +123,16 @@ class MessageSchedule:
         t = data[INDEX["t"]]
         out: list[Outgoing] = []
         start = -(-first // self.stride) * self.stride
-        for index in range(start, first + n, self.stride):
-            column = index - first
-            stamp = stamp_ns(float(t[column]))
-            for key, msg in msgs.quantity_messages(data, column).items():
-                out.append(Outgoing(key, msg, stamp))
-        newest = float(t[-1])
-        out.append(Outgoing("signals", msgs.signals_msg(data, self.rows), stamp_ns(newest)))
+        quantity = Outgoing.quantity
+        for column in range(start - first, n, self.stride):
+            at, *values = data[_QUANTITY_ROWS, column].tolist()  # t (s), then the fields
+            stamp = stamp_ns(at)
+            for key, fields in _QUANTITY_SLICES:
+                out.append(quantity(key, stamp, at, values[fields]))
+        newest = stamp_ns(float(t[-1]))
+        out.append(Outgoing.signals(newest, *msgs.signals_rows(data, self.rows)))
         if self.publish_clock:
-            out.append(Outgoing("clock", msgs.clock_msg(newest), stamp_ns(newest)))
+            out.append(Outgoing("clock", msgs.clock_msg(float(t[-1])), newest))
         return out
 
     @staticmethod
