@@ -647,8 +647,7 @@ class DdsTransport:
         self._take_all()
         wait = self._timers.wait_time(timeout)
         if wait > 0.0 and not self._stop.is_set():
-            self._waitset.wait(int(wait * 1e9))
-            self._guard.set(False)
+            self._waitset.wait(int(wait * 1e9))  # the guard, once set by a stop, stays set: no reset
 
     def spin(self) -> None:
         """Run callbacks until :meth:`request_stop`."""

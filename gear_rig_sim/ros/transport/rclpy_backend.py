@@ -112,6 +112,10 @@ OVERRIDABLE = QoSOverridingOptions(
 )
 #: The torques bounded by ``load.max_torque`` (their range is ± its value at start).
 _TORQUES = ("load.drive_torque", "profile.torque")
+#: Longest wait of the executor thread for work, s. A stop wakes it at once
+#: (:meth:`RclpyTransport.request_stop`, a context shut down); an idle ``spin_once`` costs
+#: about 1 ms of CPU (its wait set is rebuilt), so waking ten times a second took 1 % of a core.
+EXECUTOR_WAIT = 1.0
 _FLOAT_MAX = 1.7976931348623157e308
 _INT_MAX = 2**63 - 1
 
@@ -393,7 +397,7 @@ class RclpyTransport:
         """The executor thread: subscriptions and parameter services until the stop."""
         try:
             while not self._stop.is_set() and self._context.ok():
-                self._executor.spin_once(timeout_sec=0.1)
+                self._executor.spin_once(timeout_sec=EXECUTOR_WAIT)
         except (ExternalShutdownException, ROSInterruptException):
             pass
         except BaseException as exc:  # noqa: BLE001 - handed to the spinning thread, which raises it
@@ -421,6 +425,7 @@ class RclpyTransport:
     def request_stop(self) -> None:
         """Make :meth:`spin` return (safe from signal handlers and other threads)."""
         self._stop.set()
+        self._executor.wake()
 
     def shutdown(self) -> None:
         """Wait (at most :data:`FLUSH_TIMEOUT` s) until reliable readers have acknowledged what
