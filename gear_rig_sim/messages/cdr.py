@@ -14,7 +14,7 @@ The live rig's per-quantity topics skip the message values altogether: :func:`qu
 packs a sample's numbers between the fixed bytes of its topic's template in one
 :meth:`struct.Struct.pack` call (the value is only made where a reader asks for it,
 :class:`~gear_rig_sim.messages.schedule.Outgoing`), and :func:`signals_cdr` joins the
-``~/signals`` prefix and a block's bytes.
+``~/signals`` prefix and a block's bytes (:func:`clock_cdr`: ``/clock``).
 
 CDR (OMG DDS-XTypes 1.3, 7.4.1; little-endian, encapsulation ``00 01 00 00``): a primitive is
 aligned to its size from the end of the encapsulation header, a string is a uint32 length
@@ -35,6 +35,7 @@ from gear_rig_sim.messages.interface import TYPESTORE
 _ENCAPSULATION = b"\x00\x01\x00\x00"  # CDR, little-endian
 _STAMP = struct.Struct("<iI")  # builtin_interfaces/Time: sec, nanosec
 _DOUBLE = struct.Struct("<d")
+_CLOCK = struct.Struct("<4siI")  # rosgraph_msgs/Clock after the encapsulation header
 _VECTOR = struct.Struct("<3d")
 _QUATERNION = struct.Struct("<4d")
 _HEADER_AT = 4  # a message's first field follows the 4-byte encapsulation header
@@ -161,6 +162,11 @@ def quantity_cdr(key: str, stamp: int, values: Sequence[float]) -> bytes:
     return packer.pack(stamp, values)
 
 
+def clock_cdr(stamp: int) -> bytes:
+    """``serialize(clock_msg(stamp / 1e9))``: ``/clock`` at ``stamp`` ns."""
+    return _CLOCK.pack(_ENCAPSULATION, *divmod(stamp, 1_000_000_000))
+
+
 def signals_cdr(label: str, block: np.ndarray) -> bytes:
     """``serialize(signals_msg(...))`` of a C-contiguous float64 block ``[channel, sample]``
     whose channels ``label`` names, without the message value."""
@@ -187,4 +193,4 @@ def serialize(msg: Any, msgtype: str) -> bytes:
     return _rosbags(msg, msgtype)
 
 
-__all__ = ["quantity_cdr", "serialize", "signals_cdr"]
+__all__ = ["clock_cdr", "quantity_cdr", "serialize", "signals_cdr"]

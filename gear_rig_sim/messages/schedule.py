@@ -51,21 +51,28 @@ class Outgoing:
         self._make: Callable[[], Any] | None = None
 
     @classmethod
+    def packed(cls, key: str, stamp: int, data: bytes, make: Callable[[], Any]) -> Outgoing:
+        """A message whose CDR ``data`` was written from its numbers; ``make()`` gives its value."""
+        out = cls(key, None, stamp)
+        out._cdr, out._make = data, make
+        return out
+
+    @classmethod
     def quantity(cls, key: str, stamp: int, t: float, values: list[float]) -> Outgoing:
         """A per-quantity topic's message of a sample at ``t`` (s, stamped ``stamp`` ns) whose
         channels (:data:`~gear_rig_sim.messages.interface.QUANTITY_FIELDS`) have ``values``."""
-        out = cls(key, None, stamp)
-        out._cdr = cdr.quantity_cdr(key, stamp, values)
-        out._make = lambda: msgs.quantity_message(key, t, values)
-        return out
+        data = cdr.quantity_cdr(key, stamp, values)
+        return cls.packed(key, stamp, data, lambda: msgs.quantity_message(key, t, values))
 
     @classmethod
     def signals(cls, stamp: int, label: str, block: np.ndarray) -> Outgoing:
         """``~/signals`` of a C-contiguous block whose channels ``label`` names."""
-        out = cls("signals", None, stamp)
-        out._cdr = cdr.signals_cdr(label, block)
-        out._make = lambda: msgs.signals_array_msg(label, block)
-        return out
+        return cls.packed("signals", stamp, cdr.signals_cdr(label, block), lambda: msgs.signals_array_msg(label, block))
+
+    @classmethod
+    def clock(cls, stamp: int, t: float) -> Outgoing:
+        """``/clock`` at ``t`` (s), stamped ``stamp`` ns."""
+        return cls.packed("clock", stamp, cdr.clock_cdr(stamp), lambda: msgs.clock_msg(t))
 
     @property
     def msg(self) -> Any:
@@ -129,10 +136,11 @@ class MessageSchedule:
             stamp = stamp_ns(at)
             for key, fields in _QUANTITY_SLICES:
                 out.append(quantity(key, stamp, at, values[fields]))
-        newest = stamp_ns(float(t[-1]))
+        last = float(t[-1])
+        newest = stamp_ns(last)
         out.append(Outgoing.signals(newest, *msgs.signals_rows(data, self.rows)))
         if self.publish_clock:
-            out.append(Outgoing("clock", msgs.clock_msg(float(t[-1])), newest))
+            out.append(Outgoing.clock(newest, last))
         return out
 
     @staticmethod
