@@ -304,10 +304,7 @@ class Recorder:
     def write_serialized_batch(self, entries: Sequence[tuple[Channel, bytes, int]]) -> None:
         """Queue several already CDR-serialized messages at once: ``(channel, data,
         log_time_ns)`` each (publish time = log time), in one queue operation."""
-        batch: list[_Entry] = []
-        for handle, data, log_time_ns in entries:
-            log = self._log_time(handle, log_time_ns)
-            batch.append((handle.id, log, log, data))
+        batch = self._stamped(entries)
         self._submit(lambda w: self._write_entries(w, batch))
 
     def write_deferred(self, build: Callable[[], Sequence[tuple[Channel, object, int]]]) -> None:
@@ -316,6 +313,11 @@ class Recorder:
         (the batch path: the caller goes back to the kernel at once). ``build`` must only read
         data that nobody changes afterwards."""
         self._submit(lambda w: self._write_entries(w, self._serialize(build())))
+
+    def write_deferred_serialized(self, build: Callable[[], Sequence[tuple[Channel, bytes, int]]]) -> None:
+        """:meth:`write_deferred` for a ``build`` whose ``(channel, data, log_time_ns)`` entries
+        are already CDR-serialized."""
+        self._submit(lambda w: self._write_entries(w, self._stamped(build())))
 
     def add_metadata(self, name: str, data: Mapping[str, str]) -> None:
         """Write a metadata record (string pairs) into the file now."""
@@ -421,6 +423,13 @@ class Recorder:
                 f"on {channel.topic} ({exc})"
             ) from exc
         return data
+
+    def _stamped(self, entries: Sequence[tuple[Channel, bytes, int]]) -> list[_Entry]:
+        batch: list[_Entry] = []
+        for handle, data, log_time_ns in entries:
+            log = self._log_time(handle, log_time_ns)
+            batch.append((handle.id, log, log, data))
+        return batch
 
     def _serialize(self, entries: Sequence[tuple[Channel, object, int]]) -> list[_Entry]:
         batch: list[_Entry] = []

@@ -170,7 +170,7 @@ class RecorderSink:
         if data.shape[1] == 0:
             return
         samples = self._samples
-        self.recorder.write_deferred(lambda: self._messages(data, samples))
+        self.recorder.write_deferred_serialized(lambda: self._messages(data, samples))
         self._samples += data.shape[1]
 
     def write_messages(self, messages: Sequence[Outgoing]) -> None:
@@ -180,21 +180,23 @@ class RecorderSink:
         self.recorder.write_serialized_batch([(h[m.key], m.cdr, m.stamp) for m in messages if m.key in h])
         self._samples += sum(int(m.msg.layout.dim[1].size) for m in messages if m.key == "signals")
 
-    def _messages(self, data: np.ndarray, samples: int) -> list[tuple[Channel, object, int]]:
-        """The messages of one block, cut at the ticks, in log-time order (writer thread)."""
+    def _messages(self, data: np.ndarray, samples: int) -> list[tuple[Channel, bytes, int]]:
+        """The messages of one block as CDR, cut at the ticks, in log-time order (writer thread)."""
         n = data.shape[1]
         first = round(float(data[INDEX["t"], 0]) / self._period)
         index = first + np.arange(n)
         cuts = [int(c) for c in np.flatnonzero(index % self.samples_per_message == 0) if c > 0]
         h = self._handles
-        entries: list[tuple[Channel, object, int]] = []
+        entries: list[tuple[Channel, bytes, int]] = []
         for a, b in zip([0, *cuts], [*cuts, n]):
-            tick: list[tuple[Channel, object, int]] = []
+            tick: list[tuple[Channel, bytes, int]] = []
             for offset in np.flatnonzero(index[a:b] % self.diagnostics_every == 0):
                 col = a + int(offset)
                 t = float(data[INDEX["t"], col])
-                tick.append((h["diagnostics"], self._diagnostics(t, samples + col), stamp_ns(t)))
-            tick.extend((h[m.key], m.msg, m.stamp) for m in self._schedule.messages(data[:, a:b], first + a))
+                stamp = stamp_ns(t)
+                diagnostics = Outgoing("diagnostics", self._diagnostics(t, samples + col), stamp)
+                tick.append((h["diagnostics"], diagnostics.cdr, stamp))
+            tick.extend((h[m.key], m.cdr, m.stamp) for m in self._schedule.messages(data[:, a:b], first + a))
             entries.extend(sorted(tick, key=lambda entry: entry[2]))  # stable: signals, clock last
         return entries
 
