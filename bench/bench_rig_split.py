@@ -7,9 +7,11 @@ Usage: ``python bench/bench_rig_split.py --backend dds --set initial.state=stead
 
 Prints, as shares of one core over ``Rig.run``'s wall time: the main thread's CPU,
 ``Simulator.advance`` (the kernel and the sensor chain: what ``kernel_cpu_share`` counts),
-``Rig._publish_block`` and within it the messages' building (``MessageSchedule.messages``),
-their CDR (``cdr.serialize``) and the publish calls, the rest of the ticks, and the main thread
-outside the ticks (the spin loop, the middleware's waits, ``/diagnostics``).
+``Rig._publish_block`` and within it the messages' building (``MessageSchedule.messages``: the
+per-quantity topics, ``~/signals`` and ``/clock`` are packed as CDR there), the CDR of the
+messages made from values (``cdr.serialize``: ``~/events``, ``/diagnostics``) and the publish
+calls, the rest of the ticks, and the main thread outside the ticks (the spin loop, the
+middleware's waits, ``/diagnostics``).
 """
 
 from __future__ import annotations
