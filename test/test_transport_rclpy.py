@@ -5,6 +5,7 @@
 - ``--ros-args`` errors as the CLI's one-line error.
 - SIGINT, SIGTERM and SIGHUP at start-up and while running, on both sides: exit 0, the rig's own log
   lines only, the recording complete.
+- A stop wakes the executor thread at once (it waits up to EXECUTOR_WAIT s for work).
 - The module type-checks against rclpy's own (typed) sources.
 
 The rig's responses are judged by simulated time (the sample times and the drive torque on
@@ -234,6 +235,33 @@ def test_signals_stop_cleanly(tmp_path: Path, backend: str, when: str, signum: i
             assert t.size == int(stopped.group(2)) > 0
             assert f"{t[-1] + 1.0 / RATE:.6f}" == stopped.group(1)
             assert t[-1] >= float(status_line.group(1)) - 1.0 / RATE - 1e-3  # the status line's t, rounded to ms
+
+
+
+@pytest.mark.integration
+def test_a_stop_wakes_the_executor_thread_at_once(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The executor thread waits long for work (an idle spin costs CPU), so the stop must wake
+    it: with its wait made 60 s, spin() still returns within seconds of request_stop()."""
+    import threading
+
+    from gear_rig_sim.ros.transport import rclpy_backend
+
+    monkeypatch.setattr(rclpy_backend, "EXECUTOR_WAIT", 60.0)
+    transport = rclpy_backend.RclpyTransport("wake_probe")
+    returned = threading.Event()
+    spinner = threading.Thread(target=lambda: (transport.spin(), returned.set()), daemon=True)
+    try:
+        spinner.start()
+        time.sleep(1.0)  # the executor thread is in its wait by now
+        assert not returned.is_set()
+        stopped = time.monotonic()
+        transport.request_stop()
+        assert returned.wait(20.0), "spin() waited out the executor's wait"
+        assert time.monotonic() - stopped < 20.0
+    finally:
+        transport.request_stop()
+        spinner.join(70.0)
+        transport.shutdown()
 
 
 @pytest.mark.linter

@@ -46,7 +46,13 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.context import Context
 from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException, ROSInterruptException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import (
+    ConditionReachedException,
+    ExternalShutdownException,
+    ShutdownException,
+    SingleThreadedExecutor,
+    TimeoutException,
+)
 from rclpy.lifecycle import LifecycleNodeMixin, LifecycleState, TransitionCallbackReturn
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -112,7 +118,7 @@ OVERRIDABLE = QoSOverridingOptions(
 )
 #: The torques bounded by ``load.max_torque`` (their range is ± its value at start).
 _TORQUES = ("load.drive_torque", "profile.torque")
-#: Longest wait of the executor thread for work, s. A stop wakes it at once
+#: Longest wait of the executor thread for work, s. A stop ends the wait at once
 #: (:meth:`RclpyTransport.request_stop`, a context shut down); an idle ``spin_once`` costs
 #: about 1 ms of CPU (its wait set is rebuilt), so waking ten times a second took 1 % of a core.
 EXECUTOR_WAIT = 1.0
@@ -394,11 +400,22 @@ class RclpyTransport:
         return self._timers.now()
 
     def _serve(self) -> None:
-        """The executor thread: subscriptions and parameter services until the stop."""
+        """The executor thread: subscriptions and parameter services until the stop. Its wait
+        for work has the stop as its condition, so the wake-up of :meth:`request_stop` ends it
+        (``spin_once`` would wait again after a wake-up, to the end of its timeout)."""
         try:
             while not self._stop.is_set() and self._context.ok():
-                self._executor.spin_once(timeout_sec=EXECUTOR_WAIT)
-        except (ExternalShutdownException, ROSInterruptException):
+                try:
+                    handler, _, _ = self._executor.wait_for_ready_callbacks(
+                        timeout_sec=EXECUTOR_WAIT, condition=self._stop.is_set
+                    )
+                except (TimeoutException, ConditionReachedException):
+                    continue
+                handler()
+                error = handler.exception()
+                if error is not None:  # what the callback raised
+                    raise error
+        except (ExternalShutdownException, ROSInterruptException, ShutdownException):
             pass
         except BaseException as exc:  # noqa: BLE001 - handed to the spinning thread, which raises it
             self._executor_error = exc
