@@ -27,8 +27,10 @@ def injected(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
 
     change = [Parameter("bearing_defect.type", Parameter.Type.STRING, "outer"),
               Parameter("bearing_defect.size", Parameter.Type.DOUBLE, 2e-3)]
-    return change_live(tmp_path_factory.mktemp("bearing"), change, ("signals", "events"), HEALTHY,
-                       lambda r: r.sim_time() >= 2 * HEALTHY + DEFECTIVE)
+    def settled(r: Any) -> bool:  # DEFECTIVE s simulated after the change, however late it was made
+        return bool(r.events) and r.sim_time() >= r.events[0][1][0].time + DEFECTIVE
+
+    return change_live(tmp_path_factory.mktemp("bearing"), change, ("signals", "events"), HEALTHY, settled)
 
 
 def test_the_defect_is_an_event_and_the_housing_rings_from_it_on(injected: dict[str, Any]) -> None:
