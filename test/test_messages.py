@@ -196,3 +196,16 @@ def test_template_cdr_refuses_a_fixed_array_of_the_wrong_length() -> None:
     imu.orientation_covariance = np.zeros(8)
     with pytest.raises(ValueError, match="expected 9"):
         cdr.serialize(imu, "sensor_msgs/msg/Imu")
+
+
+@pytest.mark.parametrize("rows", [None, (0, 13, 24)])
+def test_a_packed_signals_message_counts_its_samples_without_its_value(rows: tuple[int, ...] | None) -> None:
+    """The live recorder counts ~/signals' samples per tick from Outgoing.samples: the block's
+    length, the value's own count, and no value made for it."""
+    from gear_rig_sim.messages.schedule import Outgoing
+
+    data = np.random.default_rng(5).normal(size=(N_CHANNELS, 37))
+    packed = Outgoing.signals(1, *m.signals_rows(data, rows))
+    assert packed.samples == 37 and packed._msg is None
+    assert Outgoing("signals", packed.msg, 1).samples == 37  # from a value
+    assert Outgoing("clock", m.clock_msg(1e-9), 1).samples == 0

@@ -41,7 +41,7 @@ class Outgoing:
     only made for a reader of :attr:`msg` (a test, the batch recorder), the same value either way.
     """
 
-    __slots__ = ("_cdr", "_make", "_msg", "key", "stamp")
+    __slots__ = ("_cdr", "_make", "_msg", "_samples", "key", "stamp")
 
     def __init__(self, key: str, msg: Any, stamp: int) -> None:
         self.key = key  #: the topic's key in :data:`gear_rig_sim.messages.interface.TOPICS`
@@ -49,6 +49,7 @@ class Outgoing:
         self._msg = msg
         self._cdr: bytes | None = None
         self._make: Callable[[], Any] | None = None
+        self._samples: int | None = None
 
     @classmethod
     def packed(cls, key: str, stamp: int, data: bytes, make: Callable[[], Any]) -> Outgoing:
@@ -67,12 +68,22 @@ class Outgoing:
     @classmethod
     def signals(cls, stamp: int, label: str, block: np.ndarray) -> Outgoing:
         """``~/signals`` of a C-contiguous block whose channels ``label`` names."""
-        return cls.packed("signals", stamp, cdr.signals_cdr(label, block), lambda: msgs.signals_array_msg(label, block))
+        out = cls.packed("signals", stamp, cdr.signals_cdr(label, block), lambda: msgs.signals_array_msg(label, block))
+        out._samples = block.shape[1]
+        return out
 
     @classmethod
     def clock(cls, stamp: int, t: float) -> Outgoing:
         """``/clock`` at ``t`` (s), stamped ``stamp`` ns."""
         return cls.packed("clock", stamp, cdr.clock_cdr(stamp), lambda: msgs.clock_msg(t))
+
+    @property
+    def samples(self) -> int:
+        """The samples a ``~/signals`` message carries (0 for the other topics), without making
+        its value where it was packed."""
+        if self._samples is None:
+            self._samples = int(self.msg.layout.dim[1].size) if self.key == "signals" else 0
+        return self._samples
 
     @property
     def msg(self) -> Any:

@@ -178,7 +178,7 @@ class RecorderSink:
         (written by the writer thread); ``~/signals`` messages count as recorded samples."""
         h = self._handles
         self.recorder.write_serialized_batch([(h[m.key], m.cdr, m.stamp) for m in messages if m.key in h])
-        self._samples += sum(int(m.msg.layout.dim[1].size) for m in messages if m.key == "signals")
+        self._samples += sum(m.samples for m in messages)
 
     def _messages(self, data: np.ndarray, samples: int) -> list[tuple[Channel, bytes, int]]:
         """The messages of one block as CDR, cut at the ticks, in log-time order (writer thread)."""
