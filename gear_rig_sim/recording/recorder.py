@@ -424,7 +424,8 @@ class Recorder:
             ) from exc
         return data
 
-    def _stamped(self, entries: Sequence[tuple[Channel, bytes, int]]) -> list[_Entry]:
+    def _stamped(self, entries: Sequence[tuple[Channel, bytes | memoryview, int]]) -> list[_Entry]:
+        """CDR entries as the writer takes them (publish time = log time, checked)."""
         batch: list[_Entry] = []
         for handle, data, log_time_ns in entries:
             log = self._log_time(handle, log_time_ns)
@@ -432,11 +433,7 @@ class Recorder:
         return batch
 
     def _serialize(self, entries: Sequence[tuple[Channel, object, int]]) -> list[_Entry]:
-        batch: list[_Entry] = []
-        for handle, message, log_time_ns in entries:
-            log = self._log_time(handle, log_time_ns)
-            batch.append((handle.id, log, log, self._serialize_one(handle, message)))
-        return batch
+        return self._stamped([(handle, self._serialize_one(handle, message), t) for handle, message, t in entries])
 
     def _write_entries(self, writer: McapFileWriter, entries: Sequence[_Entry]) -> None:
         """Writer thread: add messages, closing the chunk in progress where the policy says."""
