@@ -18,6 +18,7 @@ controller are not in it and are ignored.
 from __future__ import annotations
 
 import argparse
+import atexit
 import functools
 import shutil
 import statistics
@@ -65,11 +66,12 @@ class AnchorRun:
 
 @functools.lru_cache(maxsize=1)
 def executable() -> Path:
-    """The anchor compiled with ``cc -O3`` into a temporary folder (once per process)."""
+    """The anchor compiled with ``cc -O3`` into a temporary folder (once per process, removed at its exit)."""
     compiler = next((found for name in COMPILERS if (found := shutil.which(name))), None)
     if compiler is None:
         raise AnchorUnavailable(f"no C compiler ({', '.join(COMPILERS)}) on PATH: the C anchor cannot be built")
     folder = Path(tempfile.mkdtemp(prefix="gear-anchor-"))
+    atexit.register(shutil.rmtree, folder, ignore_errors=True)
     binary = folder / "gear_anchor"
     done = subprocess.run([compiler, "-std=c99", "-O3", "-o", str(binary), str(SOURCE), "-lm"],
                           capture_output=True, text=True, check=False)
