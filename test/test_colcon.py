@@ -7,6 +7,7 @@ from __future__ import annotations
 import ast
 import importlib.util
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -37,6 +38,12 @@ TEST_TOOLS = {"mypy", "ruff", "colcon_core", "moto"}  # moto: its S3 server proc
 #: benchmarks' (test_c_anchor runs bench/anchor.py's C anchor).
 OWN = {"gear_rig_sim", *(path.stem for folder in ("test", "bench") for path in (ROOT / folder).glob("*.py"))}
 FAST_TIER = "not slow and not integration and not linter"
+#: What ``colcon test`` is given: the fast tier of the tests that depend on how the package is laid
+#: out (its share folder, config files, message definitions, CLI, interface tables). The whole fast
+#: tier runs in the suite itself; under colcon it would compile every kernel again for the
+#: workspace's paths (about 2 minutes of CI for what the suite has just shown).
+COLCON_TESTS = ("test/test_share.py", "test/test_params.py", "test/test_messages.py", "test/test_cli.py",
+                "test/test_interfaces.py")
 #: colcon beside this interpreter (the venv's), or on PATH.
 COLCON = str(Path(sys.executable).with_name("colcon")) if Path(sys.executable).with_name("colcon").exists() \
     else shutil.which("colcon") or "colcon"
@@ -151,13 +158,22 @@ def test_the_installed_node_runs_from_the_install_and_an_rclpy_node_sees_it(work
 @pytest.mark.integration
 @pytest.mark.slow
 @pytest.mark.skipif(not _colcon_ready(), reason="needs colcon, ament_package and rclpy (the ros and test extras)")
-def test_colcon_test_runs_the_fast_tier_and_passes(workspace: Path) -> None:
+def test_colcon_test_runs_the_given_tests_of_the_fast_tier_and_passes(workspace: Path) -> None:
     env = {**os.environ, "GEAR_RIG_TEST_DOMAIN": str(unique_domain())}
     done = subprocess.run(
-        [COLCON, "test", "--event-handlers", "console_direct-", "--pytest-args", "-m", FAST_TIER, "-q",
-         "-p", "no:cacheprovider"],
+        [COLCON, "test", "--event-handlers", "console_direct-", "--pytest-args", *COLCON_TESTS, "-m", FAST_TIER,
+         "-q", "-p", "no:cacheprovider"],
         cwd=workspace, env=env, capture_output=True, text=True, timeout=900,
     )
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
     result = subprocess.run([COLCON, "test-result", "--all"], cwd=workspace, capture_output=True, text=True)
     assert result.returncode == 0 and "0 errors, 0 failures" in result.stdout, result.stdout
+    # as many tests as pytest collects from this tree for the same selection: none lost on the way
+    collected = subprocess.run(
+        [sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:cacheprovider", "-m", FAST_TIER,
+         *COLCON_TESTS], cwd=ROOT, capture_output=True, text=True, timeout=120,
+    )
+    count = re.search(r"(\d+)(?:/\d+)? tests? collected", collected.stdout)
+    assert count is not None, collected.stdout[-2000:]
+    summary = re.search(r"(\d+) tests, 0 errors, 0 failures", result.stdout)
+    assert summary is not None and int(summary.group(1)) == int(count.group(1)) > 0, (result.stdout, count.group(0))
