@@ -35,9 +35,11 @@ setup(
         "viewer": ["rerun-sdk>=0.41"],
         "plots": ["matplotlib>=3.7"],
         # mcap-ros2-support: the tests read recordings back with an independent ROS 2 decoder;
-        # moto[server] and s3fs: a sweep to an S3-compatible server on 127.0.0.1;
+        # moto's S3 with flask (its server) and s3fs: a sweep to an S3-compatible server on
+        # 127.0.0.1 (moto[server] would add every AWS service's parsers: cfn-lint, sympy, ...);
         "test": [
-            "pytest>=8", "mypy>=1.10", "ruff>=0.17", "mcap-ros2-support>=0.5", "moto[server]>=5", "s3fs>=2024.1",
+            "pytest>=8", "mypy>=1.10", "ruff>=0.17", "mcap-ros2-support>=0.5",
+            "moto[s3]>=5", "flask", "flask-cors", "s3fs>=2024.1",
             "playwright>=1.40",  # drives Debian's Chromium in the web viewer test (test_viewer_web.py)
             "colcon-common-extensions>=0.3",  # test_colcon.py builds and tests the package as a ROS user does
             "duckdb>=1.0",  # queries the exported Parquet as a user would (test_catalogue.py)

@@ -27,7 +27,9 @@ WANT="$(cat "$ROOT/scripts/ross_venv.sh" "$ROOT/scripts/ross_constraints.txt" | 
 if [ ! -x "$VENV/bin/python" ] || [ "$(cat "$STAMP" 2>/dev/null)" != "$WANT" ]; then
   echo "gear_rig_sim: preparing ROSS's virtual environment in $VENV ..." >&2
   "$PY" -m venv "$VENV"
-  "$VENV/bin/python" -m pip install -q -c "$ROOT/scripts/ross_constraints.txt" "ross-rotordynamics==2.3.0" "plotly>=5,<6" 2>&1 \
+  # --no-compile: ROSS runs once a suite, and compiling the ~20,000 files it installs (plotly's
+  # among them) up front cost more than compiling what it imports when it runs (93 -> 36 s here)
+  "$VENV/bin/python" -m pip install -q --no-compile -c "$ROOT/scripts/ross_constraints.txt" "ross-rotordynamics==2.3.0" "plotly>=5,<6" 2>&1 \
     | { grep -v "^WARNING: Location '.*' is ignored" || true; } >&2
   echo "$WANT" > "$STAMP"
 fi
