@@ -38,7 +38,8 @@ setup(
         # moto's S3 with flask (its server) and s3fs: a sweep to an S3-compatible server on
         # 127.0.0.1 (moto[server] would add every AWS service's parsers: cfn-lint, sympy, ...);
         "test": [
-            "pytest>=8", "mypy>=1.10", "ruff>=0.17", "mcap-ros2-support>=0.5",
+            "pytest>=8", "pytest-xdist>=3.5",  # scripts/test.sh runs the suite on two workers
+            "mypy>=1.10", "ruff>=0.17", "mcap-ros2-support>=0.5",
             "moto[s3]>=5", "flask", "flask-cors", "s3fs>=2024.1",
             "playwright>=1.40",  # drives Debian's Chromium in the web viewer test (test_viewer_web.py)
             "colcon-common-extensions>=0.3",  # test_colcon.py builds and tests the package as a ROS user does

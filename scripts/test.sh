@@ -15,8 +15,13 @@ if [ "$fast" = 0 ]; then
 fi
 source "$(dirname "${BASH_SOURCE[0]}")/_venv.sh"
 cd "$ROOT"
+# Both tiers run on two pytest-xdist workers, a test file each at a time (a file's module fixtures
+# stay in one process): much of the suite waits on other processes (rigs in real time, DDS
+# discovery, a browser), and one process kept one of the two cores busy. GEAR_RIG_TEST_WORKERS=0
+# runs the tests in this process.
 if [ "$fast" = 1 ]; then  # nothing to install: the browser test is in the integration tier
-  exec python -m pytest --durations=15 -m "not slow and not integration and not linter" ${args[@]+"${args[@]}"}
+  exec python -m pytest -n "${GEAR_RIG_TEST_WORKERS:-2}" --dist loadfile --durations=15 \
+    -m "not slow and not integration and not linter" ${args[@]+"${args[@]}"}
 fi
 # Debian's Chromium for the web viewer test (test/test_viewer_web.py), where it is missing and
 # this user can install packages; elsewhere that test is skipped and says why.
@@ -31,4 +36,4 @@ if ! wait "$ross_pid"; then
   echo "gear_rig_sim: ROSS's environment did not install; test_ross_tvms.py will fail" >&2
 fi
 rm -f "$ross_log"
-exec python -m pytest --durations=15 ${args[@]+"${args[@]}"}
+exec python -m pytest -n "${GEAR_RIG_TEST_WORKERS:-2}" --dist loadfile --durations=15 ${args[@]+"${args[@]}"}
