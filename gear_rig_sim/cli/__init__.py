@@ -2,3 +2,6 @@
 ``reproduce``, ``datasets``, one module each; ``options``: what they share), ``gear_rig_node``
 (``run.node_main``), and the contracts document built from the commands and the layers below
 (``interfaces``: docs/interfaces.md)."""
+
+#: The command's name (here, so that a Ctrl-C while the command line loads can say it).
+PROG = "gear-rig-sim"

@@ -7,18 +7,22 @@ problem; a failed simulation exits with status 1.
 
 from __future__ import annotations
 
-import argparse
 import sys
-from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
-from gear_rig_sim import __version__
-from gear_rig_sim.cli.options import PROG, OneLineParser, dispatch, split_ros_args
+if TYPE_CHECKING:
+    import argparse
+    from collections.abc import Sequence
+
+from gear_rig_sim.cli import PROG
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand (their modules imported here: importing this
     one stays light, so that even a Ctrl-C while it loads is answered by :func:`main`)."""
+    from gear_rig_sim import __version__
     from gear_rig_sim.cli import datasets, export, reproduce, run, simulate, sweep
+    from gear_rig_sim.cli.options import OneLineParser
 
     parser = OneLineParser(
         prog=PROG, description="Virtual spur gear test rig: simulate, run live, sweep, export, reproduce the paper."
@@ -36,8 +40,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``gear-rig-sim`` console script; a Ctrl-C before the command has
-    its own handlers (while the modules load) is one line and exit status 130."""
+    its own handlers (while the modules load, the standard library's among them) is one line
+    and exit status 130."""
     try:
+        from gear_rig_sim.cli.options import dispatch, split_ros_args
+
         own, ros_args = split_ros_args(sys.argv[1:] if argv is None else argv)
         parser = build_parser()
         args = parser.parse_args(own)

@@ -13,12 +13,12 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, NoReturn
 
+from gear_rig_sim.cli import PROG
 from gear_rig_sim.errors import ConfigError, GearRigError, SimulationError
 
 if TYPE_CHECKING:  # the parsers are built without numpy: --help and a Ctrl-C at start stay instant
     from gear_rig_sim.model.params import Parameters
 
-PROG = "gear-rig-sim"
 OUTPUT_SUFFIXES = (".csv", ".npz", ".mcap")
 #: Bytes a file name grows by under the temporary name it is written to first: at most
 #: ``.NAME.XXXXXXXX.part`` (recording.export) and ``.NAME.PID.part`` (recording.recorder).
