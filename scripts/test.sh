@@ -7,7 +7,7 @@ for arg in "$@"; do
   if [ "$arg" = "--fast" ]; then fast=1; else args+=("$arg"); fi
 done
 # ROSS (ross-rotordynamics 2.3.0, in .venv-ross) for test/test_ross_tvms.py, made in the
-# background while the project's environment is set up (about 2.5 min the first time).
+# background while the project's environment is set up (under a minute the first time).
 if [ "$fast" = 0 ]; then
   ross_log="$(mktemp)"
   bash "$(dirname "${BASH_SOURCE[0]}")/ross_venv.sh" >"$ross_log" 2>&1 &
