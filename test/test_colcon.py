@@ -159,7 +159,9 @@ def test_the_installed_node_runs_from_the_install_and_an_rclpy_node_sees_it(work
 @pytest.mark.slow
 @pytest.mark.skipif(not _colcon_ready(), reason="needs colcon, ament_package and rclpy (the ros and test extras)")
 def test_colcon_test_runs_the_given_tests_of_the_fast_tier_and_passes(workspace: Path) -> None:
-    env = {**os.environ, "GEAR_RIG_TEST_DOMAIN": str(unique_domain())}
+    # this worker's domain; not the xdist worker's variables (the inner pytest is no worker)
+    env = {k: v for k, v in os.environ.items() if not k.startswith("PYTEST_XDIST")}
+    env["GEAR_RIG_TEST_DOMAIN"] = str(unique_domain())
     done = subprocess.run(
         [COLCON, "test", "--event-handlers", "console_direct-", "--pytest-args", *COLCON_TESTS, "-m", FAST_TIER,
          "-q", "-p", "no:cacheprovider"],
