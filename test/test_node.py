@@ -32,6 +32,7 @@ from gear_rig_sim.messages import interface as m
 from gear_rig_sim.messages.interface import TopicSpec
 from gear_rig_sim.model.channels import INDEX
 from gear_rig_sim.model.params import Parameters
+from gear_rig_sim.model.simulator import Simulator
 from gear_rig_sim.ros.diagnostics import DIAGNOSTICS_PERIOD
 from gear_rig_sim.ros.pacing import MAX_CATCHUP_TICKS
 from gear_rig_sim.ros.params_file import load_params
@@ -150,6 +151,18 @@ def test_each_tick_emits_the_samples_the_wall_clock_made_due() -> None:
     clocks = [m.time_to_seconds(c.clock) for c in transport.of("/clock")]
     assert clocks == pytest.approx([m.signals_block(s)[1][0, -1] for s in transport.of("~/signals")], abs=1e-9)
     assert len(sink.blocks) == len(walls) and sink.torques[0] == 45.0
+
+
+def test_the_warm_up_before_the_clock_leaves_the_model_and_the_topics_untouched() -> None:
+    """Rig.__init__ makes a tick's samples on a copy of its simulator (the first calls of the
+    sensor chain and serializers, before the clock starts): nothing is published before the first
+    tick, and the first block is a fresh simulator's, bit for bit, noise and crack included."""
+    rig, transport, sink = _rig(**{"fault.type": "crack", "fault.severity": 0.5, "sensor.noise_density": 0.05})
+    assert transport.published == []
+    transport.time += 0.0101
+    rig.tick()
+    expected = Simulator(rig.params).advance(sink.blocks[0].shape[1]).data
+    np.testing.assert_array_equal(sink.blocks[0], expected)
 
 
 def test_real_time_factor_scales_simulated_time() -> None:

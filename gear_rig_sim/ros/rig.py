@@ -56,6 +56,7 @@ first instant of :func:`gear_rig_sim.cli.run.run_rig`) stops it gracefully: the 
 
 from __future__ import annotations
 
+import copy
 import math
 import threading
 import time
@@ -153,14 +154,14 @@ class Rig:
         if not cached:
             self._log.info("compiling the model's kernels (numba; about 20 s on a first start, cached afterwards)")
         started = time.perf_counter()
-        self.sim.advance(0)  # compile (or load) the kernel before the clock starts
+        self._schedule = MessageSchedule(params)
+        self._warm_up()
         if not cached:
             self._log.info(f"kernels compiled in {time.perf_counter() - started:.1f} s")
         self.stats = RigStats()
         self._sinks = list(sinks)
         self._message_sinks = [sink for sink in self._sinks if isinstance(sink, MessageSink)]
         self._block_sinks = [sink for sink in self._sinks if not isinstance(sink, MessageSink)]
-        self._schedule = MessageSchedule(params)
         self._period = params.sample_period
         self.pacer = Pacer(self._period, 1.0 / params.rig.tick_rate, params.rig.real_time_factor)
         self.pacer.anchor(0.0, self.sim.sample_index)
@@ -191,6 +192,19 @@ class Rig:
         transport.on_parameter_change(self._on_parameter_change)
 
     # --- inputs (any thread) ----------------------------------------------------------------
+    def _warm_up(self) -> None:
+        """Compile (or load) the kernels, then make a tick's samples and their messages on a copy
+        of the simulator that is thrown away: the first tick then does not pay the first calls of
+        the sensor chain, BLAS and the serializers (about 45 ms, a lag of several ticks to catch up)."""
+        self.sim.advance(0)
+        spare = copy.deepcopy(self.sim)
+        first = spare.sample_index
+        try:
+            block = spare.advance(max(1, round(self.params.output.sample_rate / self.params.rig.tick_rate)))
+        except SimulationError:
+            return  # the first tick says so
+        self._schedule.messages(block.data, first)
+
     def _on_parameter_change(self, changes: dict[str, Any]) -> str | None:
         reason = self.inbox.parameter_change(changes, self.transport.now())
         shown = ", ".join(f"{k} = {v!r}" for k, v in changes.items())
