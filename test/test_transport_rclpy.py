@@ -237,7 +237,6 @@ def test_signals_stop_cleanly(tmp_path: Path, backend: str, when: str, signum: i
             assert t[-1] >= float(status_line.group(1)) - 1.0 / RATE - 1e-3  # the status line's t, rounded to ms
 
 
-
 @pytest.mark.integration
 def test_a_stop_wakes_the_executor_thread_at_once(monkeypatch: pytest.MonkeyPatch) -> None:
     """The executor thread waits long for work (an idle spin costs CPU), so the stop must wake

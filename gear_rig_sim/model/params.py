@@ -111,6 +111,11 @@ class Parameters:
         """Output sample period, s (an exact multiple of dt)."""
         return self.decimation * self.integrator.dt
 
+    @property
+    def samples_per_tick(self) -> int:
+        """Output samples a tick of the rig makes (and a batch recording's ``~/signals`` message holds)."""
+        return max(1, round(self.output.sample_rate / self.rig.tick_rate))
+
     def to_flat(self) -> dict[str, Any]:
         """The parameters as a flat mapping of dotted names (the schema's order)."""
         flat: dict[str, Any] = {}

@@ -103,9 +103,8 @@ class RecorderSink:
         custom = {"model": params.model, VERSION_KEY: __version__}
         custom.update({f"{LABEL_PREFIX}{k}": v for k, v in self.labels.items()})
         self.recorder = Recorder(path, atomic=atomic, chunks=chunks, zstd_level=zstd_level, custom_data=custom)
-        rate = params.output.sample_rate
-        self.samples_per_message = max(1, round(rate / params.rig.tick_rate))
-        self.diagnostics_every = max(1, round(rate))
+        self.samples_per_message = params.samples_per_tick
+        self.diagnostics_every = max(1, round(params.output.sample_rate))
         self._period = params.sample_period
         self._handles: dict[str, Channel] = {}
         self._samples = 0

@@ -191,7 +191,6 @@ class Rig:
         transport.create_subscription(TOPICS["load_cmd"], self._on_load_cmd)
         transport.on_parameter_change(self._on_parameter_change)
 
-    # --- inputs (any thread) ----------------------------------------------------------------
     def _warm_up(self) -> None:
         """Compile (or load) the kernels, then make a tick's samples and their messages on a copy
         of the simulator that is thrown away: the first tick then does not pay the first calls of
@@ -200,11 +199,12 @@ class Rig:
         spare = copy.deepcopy(self.sim)
         first = spare.sample_index
         try:
-            block = spare.advance(max(1, round(self.params.output.sample_rate / self.params.rig.tick_rate)))
+            block = spare.advance(self.params.samples_per_tick)
         except SimulationError:
             return  # the first tick says so
         self._schedule.messages(block.data, first)
 
+    # --- inputs (any thread) ----------------------------------------------------------------
     def _on_parameter_change(self, changes: dict[str, Any]) -> str | None:
         reason = self.inbox.parameter_change(changes, self.transport.now())
         shown = ", ".join(f"{k} = {v!r}" for k, v in changes.items())
