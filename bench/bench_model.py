@@ -10,11 +10,11 @@ the same parameters, warm-up and repeats) and the new model's ns/step over the a
 JIT start-up in fresh processes (cold: empty numba cache; warm: the cache just written); then
 the slow NumPy reference of the same step (gear_rig_sim.model.reference) as the in-run baseline.
 
-``--batch K[,K...]`` measures the premise of a batched kernel (issue 31): K independent runs
-(healthy and cracked, loads apart) advanced step by step in one compiled loop, so that the
-processor could overlap one run's chain of dependent operations with the next one's, against
-the same runs one after another (the single-run kernel's loop); the states are compared bit for
-bit and the throughput ratio is the median of alternating burst pairs.
+``--batch K[,K...]`` measures the lock-step kernel (issue 31, gear_rig_sim.model.lockstep): K
+runs of Table 1 and of config/realistic.yaml (loads or speeds apart, every second one cracked)
+in one call of ``advance_lanes`` against the same kernel calls of the single-run kernel one
+after another; the states are compared bit for bit, the throughput ratio is the median of
+alternating pairs.
 
 ``--baseline REV`` also compares the kernel with the one of git revision REV (the package
 layout of model/ since the architecture sweep): both trees are loaded in one process (the
@@ -32,25 +32,29 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import numba
 import numpy as np
 from anchor import AnchorUnavailable, anchor_ns_per_step
 
 from gear_rig_sim.model import dynamics as dyn
+from gear_rig_sim.model.channels import N_CHANNELS
+from gear_rig_sim.model.lockstep import advance_lanes
 from gear_rig_sim.model.params import default_params
 from gear_rig_sim.model.reference import ReferenceModel, reference_initial, reference_step
 from gear_rig_sim.model.simulator import Simulator
+from gear_rig_sim.ros.params_file import load_params
 
 STARTUP = """
 import time
 from pathlib import Path
 t0 = time.perf_counter()
 from gear_rig_sim.model.params import default_params
+from gear_rig_sim.model.channels import N_CHANNELS
+from gear_rig_sim.model.lockstep import advance_lanes
 from gear_rig_sim.model.simulator import Simulator
+from gear_rig_sim.ros.params_file import load_params
 sim = Simulator(default_params())
 sim.advance(10)
 print(time.perf_counter() - t0)
@@ -140,78 +144,75 @@ def compare_with(revision: str, seconds: float, pairs: int, overrides: list[str]
           f"(quartiles {quartiles[0]:.3f}-{quartiles[2]:.3f})")
 
 
-#: K runs stepped in one compiled loop, each step one call of the single-run kernel (the K calls
-#: written out, so no per-step array views, whose reference counts are atomic operations);
-#: ``together`` goes round the runs step by step, ``apart`` does the same calls run after run.
-ROUND_ROBIN = """
-@numba.njit(nogil=True)
-def together(states, constants, model, torques, dt, n):
-    {unpack}
-    for _ in range(n):
-        {steps}
-    return 0
-
-@numba.njit(nogil=True)
-def apart(states, constants, model, torques, dt, n):
-    {unpack}
-    {runs}
-    return 0
-"""
-
-
-def round_robin_kernels(k: int) -> tuple[Callable[..., int], Callable[..., int]]:
-    """The njit kernels ``together`` and ``apart`` of :data:`ROUND_ROBIN` for ``k`` runs."""
-    unpack = "; ".join(f"st{r} = states[{r}]; c{r} = constants[{r}]; t{r} = torques[{r}]" for r in range(k))
-    call = "if dyn.newmark_steps(st{r}, c{r}, model, t{r}, dt, 1, 1.0) != dyn.OK: return 1"
-    steps = "\n        ".join(call.format(r=r) for r in range(k))
-    runs = "\n    ".join(f"for _ in range(n):\n        {call.format(r=r)}" for r in range(k))
-    namespace: dict[str, Any] = {"numba": numba, "dyn": dyn}
-    exec(ROUND_ROBIN.format(unpack=unpack, steps=steps, runs=runs), namespace)
-    return namespace["together"], namespace["apart"]
-
-
-def interleaved_ratio(k: int, steps: int, pairs: int) -> tuple[float, float, float, bool]:
-    """How much faster ``k`` runs go when stepped round robin than the same single-step calls run
-    after run (median and best of ``pairs`` alternating bursts of ``steps`` steps per run), the
-    single-run kernel's own loop (``steps`` steps per call) against the round robin (median),
-    and whether the states came out bit-identical. The runs: Table 1, loads 15 N m apart,
-    every second one with a 50 % crack."""
+def batch_runs(config: str | None, k: int) -> list[Any]:
+    """``k`` runs of ``config`` (None: Table 1) with loads (or speeds) 10 % apart and seeds of
+    their own, every second one with a 50 % crack, each advanced 0.01 s past its start."""
+    base = load_params(config, {})
+    key = "drive.speed" if base.drive.mode == "speed" else "load.drive_torque"
+    value = base.drive.speed if key == "drive.speed" else base.load.drive_torque
     sims = []
     for r in range(k):
-        overrides: dict[str, Any] = {"load.drive_torque": 15.0 + 15.0 * r}
+        overrides: dict[str, Any] = {key: value * (1.0 + 0.1 * r), "sensor.seed": r}
         if r % 2:
             overrides.update({"fault.type": "crack", "fault.tooth": 3, "fault.severity": 0.5})
-        sim = Simulator(default_params().with_overrides(overrides))
+        sim = Simulator(base.with_overrides(overrides))
         sim.run(0.01)
         sims.append(sim)
-    code, dt = sims[0]._code, sims[0].dt
-    constants = tuple(sim._constants for sim in sims)
-    torques = np.array([sim.torque for sim in sims])
-    together, apart = round_robin_kernels(k)
-    states = {name: tuple(sim._state.copy() for sim in sims) for name in ("together", "apart", "loop")}
-    kernels = {
-        "together": lambda n: together(states["together"], constants, code, torques, dt, n),
-        "apart": lambda n: apart(states["apart"], constants, code, torques, dt, n),
-        "loop": lambda n: [dyn.newmark_steps(states["loop"][r], constants[r], code, torques[r], dt, n, 1.0)
-                           for r in range(k)],
-    }
-    for run in kernels.values():
-        run(10)  # compile
-    ratios, loop_ratios = [], []
+    return sims
+
+
+def lockstep_ratio(config: str | None, k: int, seconds: float, pairs: int) -> tuple[float, float, float, float, bool]:
+    """The lock-step kernel (gear_rig_sim.model.lockstep.advance_lanes) against the single-run
+    kernel (dynamics.advance) on the same ``k`` runs and the same inputs (the drive's factors
+    and the schedules of one kernel call of ``seconds`` s): bursts of each alternating,
+    ``pairs`` pairs. Returns (median and best ratio of the single-run kernels' time over the
+    lock step's, ns per run-step of each (median), the share of the lane steps the single-run
+    kernel took inside the lock step, whether every state came out bit-identical)."""
+    sims = batch_runs(config, k)
+    n = round(seconds / sims[0].sample_period)
+    calls = [sim._kernel_call(n) for sim in sims]
+    over, samples = calls[0].over, calls[0].samples
+    decimation, period, code = sims[0]._decimation // over, sims[0].sample_period / over, sims[0]._code
+    scales = np.array([call.scale for call in calls]) if calls[0].scale.size else np.empty((k, 0))
+    none, slots = np.empty((k, 0)), np.zeros(k, dtype=np.int64)
+    raw = np.empty((N_CHANNELS, samples))
+    raws = np.empty((k, N_CHANNELS, samples))
+
+    def single() -> list[np.ndarray]:
+        states = [sim._state.copy() for sim in sims]
+        for state, sim, call in zip(states, sims, calls, strict=True):
+            dyn.advance(state, sim._constants.copy(), code, sim._torque, samples, decimation, raw, 0, period,
+                        call.scale, dyn_empty, 0, over, dyn_empty)
+        return states
+
+    def together() -> tuple[np.ndarray, int]:
+        states = np.array([sim._state for sim in sims])
+        constants = np.array([sim._constants for sim in sims])
+        torques = np.array([sim._torque for sim in sims])
+        alone = advance_lanes(states, constants, code, torques, samples, decimation, raws, 0, period, scales, none,
+                              slots, over, none)[3]
+        return states, alone
+
+    dyn_empty = np.empty(0)
+    single(), together()  # compile or load
+    ratios, single_ns, lockstep_ns = [], [], []
+    steps = samples * decimation * k
     for pair in range(pairs):
         times = {}
-        order = list(kernels) if pair % 2 == 0 else list(reversed(kernels))
-        for name in order:
+        for name in ("single", "together") if pair % 2 == 0 else ("together", "single"):
             start = time.perf_counter()
-            kernels[name](steps)
+            result = single() if name == "single" else together()
             times[name] = time.perf_counter() - start
-        ratios.append(times["apart"] / times["together"])
-        loop_ratios.append(times["loop"] / times["together"])
-    same = all(
-        np.array_equal(a, b) and np.array_equal(a, c)
-        for a, b, c in zip(states["together"], states["apart"], states["loop"], strict=True)
-    )
-    return statistics.median(ratios), max(ratios), statistics.median(loop_ratios), same
+            if name == "single":
+                expected = result
+            else:
+                got, alone = result
+        ratios.append(times["single"] / times["together"])
+        single_ns.append(times["single"] / steps * 1e9)
+        lockstep_ns.append(times["together"] / steps * 1e9)
+    same = all(np.array_equal(a, b) for a, b in zip(expected, got, strict=True))
+    return statistics.median(ratios), max(ratios), statistics.median(single_ns), statistics.median(lockstep_ns), \
+        alone / steps, same
 
 
 def reference_ns_per_step(model: str, steps: int) -> float:
@@ -231,18 +232,20 @@ def main() -> None:
     parser.add_argument("--reference-steps", type=int, default=300)
     parser.add_argument("--baseline", metavar="REV", help="also compare with the kernel of git revision REV")
     parser.add_argument("--pairs", type=int, default=60, help="burst pairs of --baseline")
-    parser.add_argument("--batch", metavar="K[,K...]", help="also measure K runs interleaved in one loop")
+    parser.add_argument("--batch", metavar="K[,K...]", help="also measure K runs advanced in lock step")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="parameter overrides of the --baseline comparison (e.g. fault.type=crack)")
     args = parser.parse_args()
     if args.baseline:
         compare_with(args.baseline, args.seconds, args.pairs, args.set)
     for k in (int(x) for x in args.batch.split(",")) if args.batch else ():
-        median, best, loop, same = interleaved_ratio(k, 20000, 30)
-        print(f"{k} runs stepped round robin / the same calls run after run: throughput {median:.2f}x "
-              f"(median of 30 alternating bursts of 20,000 steps per run; best {best:.2f}x); against the "
-              f"single-run kernel's own loop {loop:.2f}x (goal of a batched kernel >= 2x); "
-              f"states bit-identical: {same}")
+        for config in (None, str(Path(__file__).resolve().parents[1] / "config" / "realistic.yaml")):
+            median, best, single_ns, lockstep_ns, alone, same = lockstep_ratio(config, k, 0.02, 15)
+            name = Path(config).name if config else "Table 1"
+            print(f"{k} runs of {name} in lock step: {lockstep_ns:.1f} ns per run-step against "
+                  f"the single-run kernel's {single_ns:.1f}: throughput {median:.2f}x (median of 15 alternating "
+                  f"pairs of 0.02 s calls; best {best:.2f}x; goal >= 2x); steps the single-run kernel took "
+                  f"inside: {alone:.2%}; states bit-identical: {same}")
     dt = default_params().integrator.dt
     print(f"dt = {dt:g} s, {args.repeats} x {args.seconds} s simulated per model, best repeat")
     print(f"{'model':<10} {'ns/step':>9} {'median':>8} {'real-time factor':>17} {'Newton it/step':>15} "

@@ -359,6 +359,67 @@ def _tangent(wheel1, wheel2, theta1, theta2, gdt, bdt2, gx, gy, whole_step, whol
 
 
 @inline_kernel
+def _residuals(wheel1, wheel2, ecc, torque, force, gx, gy, a, positions, velocities):  # type: ignore[no-untyped-def]
+    """The residuals of eqs. 13-18 (typos corrected, see the module docstring) without the
+    brake's and the bearing defect's terms, for the mesh force ``force`` (N) along
+    (gx, gy) (δ,x1 = -gx, δ,y1 = -gy), the accelerations ``a``, the centres ``positions``
+    (x1, y1, x2, y2; m) and the ``velocities`` (ẋ1, ẏ1, θ̇1, ẋ2, ẏ2, θ̇2); ``ecc`` = (sin θ1,
+    cos θ1, sin θ2, cos θ2) of :func:`_tangent`. A wheel without eccentricity, ε = 0, skips the
+    products with zero (same result)."""
+    m1, e1, j1, k1, c1, ct1, r1 = wheel1
+    m2, e2, j2, k2, c2, ct2, r2 = wheel2
+    s1, co1, s2, co2 = ecc
+    a0, a1, a2, a3, a4, a5 = a
+    qx1, qy1, qx2, qy2 = positions
+    vx1, vy1, vt1, vx2, vy2, vt2 = velocities
+    if e1 != 0.0:
+        res0 = m1 * (a0 - e1 * (a2 * s1 + vt1 * vt1 * co1)) + c1 * vx1 + k1 * qx1 - force * gx
+        res1 = m1 * (a1 + e1 * (a2 * co1 - vt1 * vt1 * s1)) + c1 * vy1 + k1 * qy1 - force * gy
+        res2 = j1 * a2 - m1 * e1 * (a0 * s1 - a1 * co1) + ct1 * vt1 + force * r1 - torque
+    else:
+        res0 = m1 * a0 + c1 * vx1 + k1 * qx1 - force * gx
+        res1 = m1 * a1 + c1 * vy1 + k1 * qy1 - force * gy
+        res2 = j1 * a2 + ct1 * vt1 + force * r1 - torque
+    if e2 != 0.0:
+        res3 = m2 * (a3 - e2 * (a5 * s2 + vt2 * vt2 * co2)) + c2 * vx2 + k2 * qx2 + force * gx
+        res4 = m2 * (a4 + e2 * (a5 * co2 - vt2 * vt2 * s2)) + c2 * vy2 + k2 * qy2 + force * gy
+        res5 = j2 * a5 - m2 * e2 * (a3 * s2 - a4 * co2) + ct2 * vt2 + force * r2
+    else:
+        res3 = m2 * a3 + c2 * vx2 + k2 * qx2 + force * gx
+        res4 = m2 * a4 + c2 * vy2 + k2 * qy2 + force * gy
+        res5 = j2 * a5 + ct2 * vt2 + force * r2
+    return res0, res1, res2, res3, res4, res5
+
+
+@inline_kernel
+def _correction(tangent, eccentric1, eccentric2, mesh_gain, gx, gy, r1, r2, a, res):  # type: ignore[no-untyped-def]
+    """The Newton correction Δa = -J⁻¹ res = D⁻¹g (mesh_gain gᵀ D⁻¹res) - D⁻¹res with the
+    factors ``tangent`` of :func:`_tangent` (``eccentric1``, ``eccentric2``: whether each wheel
+    has an eccentricity), applied to ``a``.
+
+    Returns:
+        (a + Δa, (err_t, err_r, ref_t, ref_r)): the size of the correction, translations and
+        rotations apart, and that of the accelerations with a floor of 1 m/s² or 1 rad/s².
+    """
+    blocks, _, z, _ = tangent
+    inv_a1, inv_s1, b1, bc1, inv_a2, inv_s2, b2, bc2 = blocks
+    z0, z1, z2, z3, z4, z5 = z
+    a0, a1, a2, a3, a4, a5 = a
+    res0, res1, res2, res3, res4, res5 = res
+    y0, y1, y2 = _solve_block(eccentric1, inv_a1, inv_s1, b1, bc1, res0, res1, res2)
+    y3, y4, y5 = _solve_block(eccentric2, inv_a2, inv_s2, b2, bc2, res3, res4, res5)
+    along_g = mesh_gain * (-gx * y0 - gy * y1 + r1 * y2 + gx * y3 + gy * y4 + r2 * y5)
+    da0, da1, da2 = along_g * z0 - y0, along_g * z1 - y1, along_g * z2 - y2
+    da3, da4, da5 = along_g * z3 - y3, along_g * z4 - y4, along_g * z5 - y5
+    a0, a1, a2, a3, a4, a5 = a0 + da0, a1 + da1, a2 + da2, a3 + da3, a4 + da4, a5 + da5
+    err_t = max(abs(da0), abs(da1), abs(da3), abs(da4))
+    err_r = max(abs(da2), abs(da5))
+    ref_t = max(abs(a0), abs(a1), abs(a3), abs(a4)) + 1.0
+    ref_r = max(abs(a2), abs(a5)) + 1.0
+    return (a0, a1, a2, a3, a4, a5), (err_t, err_r, ref_t, ref_r)
+
+
+@inline_kernel
 def _newton(  # type: ignore[no-untyped-def]
     model, wheel1, wheel2, mesh, fault, solver, torque, brake, q, u0, disp, vel, a, gdt, bdt2, km, ke, geometry,
     tangent, verify, accept, defective, external,
@@ -383,16 +444,12 @@ def _newton(  # type: ignore[no-untyped-def]
     Returns:
         (status, iterations, a', ℓ at the solution, the new ``accept``).
     """
-    m1, e1, j1, k1, c1, ct1, r1 = wheel1
-    m2, e2, j2, k2, c2, ct2, r2 = wheel2
+    e1, r1, e2, r2 = wheel1.eccentricity, wheel1.radius, wheel2.eccentricity, wheel2.radius
     d, rb, cos_a0, sin_a0, sign = mesh.centre_distance, mesh.base_radii, mesh.cos_a0, mesh.sin_a0, mesh.sign
     c_m = mesh.damping
     faulty, backlash, bl, inv0 = fault.faulty, fault.backlash, fault.backlash_width, fault.involute0
     tol, max_it = solver.tolerance, solver.max_iterations
-    blocks, ecc, z, gz = tangent
-    inv_a1, inv_s1, b1, bc1, inv_a2, inv_s2, b2, bc2 = blocks
-    s1, co1, s2, co2 = ecc
-    z0, z1, z2, z3, z4, z5 = z
+    ecc, gz = tangent[1], tangent[3]
     delta, gx, gy, cos_a, sin_a, ell = geometry
     a0, a1, a2, a3, a4, a5 = a
     mesh_s = gdt * c_m + bdt2 * km  # s of the rank-one term
@@ -432,24 +489,10 @@ def _newton(  # type: ignore[no-untyped-def]
             force = km * delta - ke + c_m * ddelta  # Σ k_i (δ - e_i) + c_m δ̇, N
         else:
             force = km * delta + c_m * ddelta  # mesh force k_m δ + c_m δ̇, N
-        # Residuals of eqs. 13-18; δ,x1 = -gx, δ,y1 = -gy.
-        # (A wheel without eccentricity, ε = 0, skips the products with zero: same result.)
-        if e1 != 0.0:
-            res0 = m1 * (a0 - e1 * (a2 * s1 + vt1 * vt1 * co1)) + c1 * vx1 + k1 * qx1 - force * gx
-            res1 = m1 * (a1 + e1 * (a2 * co1 - vt1 * vt1 * s1)) + c1 * vy1 + k1 * qy1 - force * gy
-            res2 = j1 * a2 - m1 * e1 * (a0 * s1 - a1 * co1) + ct1 * vt1 + force * r1 - torque
-        else:
-            res0 = m1 * a0 + c1 * vx1 + k1 * qx1 - force * gx
-            res1 = m1 * a1 + c1 * vy1 + k1 * qy1 - force * gy
-            res2 = j1 * a2 + ct1 * vt1 + force * r1 - torque
-        if e2 != 0.0:
-            res3 = m2 * (a3 - e2 * (a5 * s2 + vt2 * vt2 * co2)) + c2 * vx2 + k2 * qx2 + force * gx
-            res4 = m2 * (a4 + e2 * (a5 * co2 - vt2 * vt2 * s2)) + c2 * vy2 + k2 * qy2 + force * gy
-            res5 = j2 * a5 - m2 * e2 * (a3 * s2 - a4 * co2) + ct2 * vt2 + force * r2
-        else:
-            res3 = m2 * a3 + c2 * vx2 + k2 * qx2 + force * gx
-            res4 = m2 * a4 + c2 * vy2 + k2 * qy2 + force * gy
-            res5 = j2 * a5 + ct2 * vt2 + force * r2
+        res0, res1, res2, res3, res4, res5 = _residuals(
+            wheel1, wheel2, ecc, torque, force, gx, gy, (a0, a1, a2, a3, a4, a5), (qx1, qy1, qx2, qy2),
+            (vx1, vy1, vt1, vx2, vy2, vt2),
+        )
         if brake != 0.0:  # Q2 = T_b tanh(-θ̇2/BRAKE_SPEED): the brake's generalized force on θ2 (eq. 11)
             res5 -= brake * math.tanh(-vt2 / BRAKE_SPEED)
         if defective:  # the bearing defect's force, -k x + F_d (gear_rig_sim.model.bearing_defect)
@@ -457,19 +500,10 @@ def _newton(  # type: ignore[no-untyped-def]
             res1 -= external[1]
             res3 -= external[2]
             res4 -= external[3]
-        # Newton correction Δa = -J⁻¹ res = D⁻¹g (mesh_gain gᵀ D⁻¹res) - D⁻¹res.
-        y0, y1, y2 = _solve_block(e1 != 0.0, inv_a1, inv_s1, b1, bc1, res0, res1, res2)
-        y3, y4, y5 = _solve_block(e2 != 0.0, inv_a2, inv_s2, b2, bc2, res3, res4, res5)
-        along_g = mesh_gain * (-gx * y0 - gy * y1 + r1 * y2 + gx * y3 + gy * y4 + r2 * y5)
-        da0, da1, da2 = along_g * z0 - y0, along_g * z1 - y1, along_g * z2 - y2
-        da3, da4, da5 = along_g * z3 - y3, along_g * z4 - y4, along_g * z5 - y5
-        a0, a1, a2, a3, a4, a5 = a0 + da0, a1 + da1, a2 + da2, a3 + da3, a4 + da4, a5 + da5
-        # Size of the correction relative to the accelerations, translations and rotations
-        # apart (floor 1 m/s² or 1 rad/s²).
-        err_t = max(abs(da0), abs(da1), abs(da3), abs(da4))
-        err_r = max(abs(da2), abs(da5))
-        ref_t = max(abs(a0), abs(a1), abs(a3), abs(a4)) + 1.0
-        ref_r = max(abs(a2), abs(a5)) + 1.0
+        (a0, a1, a2, a3, a4, a5), (err_t, err_r, ref_t, ref_r) = _correction(
+            tangent, e1 != 0.0, e2 != 0.0, mesh_gain, gx, gy, r1, r2, (a0, a1, a2, a3, a4, a5),
+            (res0, res1, res2, res3, res4, res5),
+        )
         if not (math.isfinite(err_t) and math.isfinite(err_r)):
             return NOT_FINITE, it, (a0, a1, a2, a3, a4, a5), ell, accept
         if it == 1:

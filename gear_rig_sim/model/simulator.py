@@ -53,6 +53,29 @@ _STATUS_TEXT = {
 }
 
 
+@dataclass
+class KernelCall:
+    """One call of the kernel for ``n_samples`` output samples: ``over`` internal samples each
+    (the sensor stage's oversampling) into ``raw``, with the drive's factors ``scale`` (empty:
+    none), the fault's severity at each internal sample (or its constant value), the growing
+    fault's constant values for the kernel's slot ``fault_slot`` and the bearing defect's duty
+    (each empty: not growing)."""
+
+    n_samples: int
+    over: int
+    raw: np.ndarray
+    scale: np.ndarray
+    severity: np.ndarray | float
+    fault_values: np.ndarray
+    fault_slot: int
+    defect_values: np.ndarray
+
+    @property
+    def samples(self) -> int:
+        """Internal samples of the call."""
+        return self.n_samples * self.over
+
+
 class Simulator:
     """One gear rig model, advanced in output samples.
 
@@ -399,6 +422,11 @@ class Simulator:
             raw = np.concatenate(parts, axis=1) if parts else self._advance_raw(0)
             if n_samples and self._profile_value() == self._profile.final and self.time > self._profile.end:
                 self._profile = None  # done: the torque or set-point stays at its final value
+        return self._block(raw, first, n_samples)
+
+    def _block(self, raw: np.ndarray, first: int, n_samples: int) -> SampleBlock:
+        """The sample block of the kernel's rows ``raw`` of the ``n_samples`` from sample ``first``
+        on: the sensor stage, then the check that every computed channel is finite."""
         out = self._sensors.process(raw, first)
         if self._sensors.oversampling > 1:
             out[0] = (first + np.arange(n_samples)) * self.sample_period
@@ -426,6 +454,18 @@ class Simulator:
 
     def _advance_raw(self, n_samples: int) -> np.ndarray:
         """The kernel's rows for the next ``n_samples`` output samples (``oversampling`` each)."""
+        call = self._kernel_call(n_samples)
+        status, done = dyn.advance(
+            self._state, self._constants, self._code, self._torque, call.samples, self._decimation // call.over,
+            call.raw, self._index * call.over, self.sample_period / call.over, call.scale, call.fault_values,
+            call.fault_slot, call.over, call.defect_values,
+        )
+        return self._kernel_done(call, status, done)
+
+    def _kernel_call(self, n_samples: int) -> KernelCall:
+        """The inputs of the kernel call for the next ``n_samples`` output samples (the speed
+        fluctuation's factors drawn, the fault's and defect's schedules), q̈ solved first where
+        the torque changed."""
         if self._stale_acceleration:
             self._refresh_acceleration()
         over = self._sensors.oversampling
@@ -437,15 +477,16 @@ class Simulator:
         period = self.sample_period / over
         severity, fault_values, slot = self._fault_schedule(n_samples * over, period)
         defect_values = self._defect_schedule(n_samples * over, period)
-        status, done = dyn.advance(
-            self._state, self._constants, self._code, self._torque, n_samples * over,
-            self._decimation // over, raw, self._index * over, period, scale, fault_values, slot, over, defect_values,
-        )
-        raw[INDEX["fault_severity"]] = severity
-        self._growth_events(self._index * self.sample_period, (self._index + n_samples) * self.sample_period)
-        self._index += done // over
+        return KernelCall(n_samples, over, raw, scale, severity, fault_values, slot, defect_values)
+
+    def _kernel_done(self, call: KernelCall, status: int, done: int) -> np.ndarray:
+        """After the kernel call ``call`` (``done`` internal samples, its ``status``): the
+        severity row, the growth's events, the sample index; raises on a failed call."""
+        call.raw[INDEX["fault_severity"]] = call.severity
+        self._growth_events(self._index * self.sample_period, (self._index + call.n_samples) * self.sample_period)
+        self._index += done // call.over
         self._check(status)
-        return raw
+        return call.raw
 
     def _fault_schedule(self, n: int, period: float) -> tuple[np.ndarray | float, np.ndarray, int]:
         """(severity at each of the next ``n`` internal samples; the kernel constant over the
