@@ -204,12 +204,12 @@ class _DyingExecutor(DaskExecutor):
 
     attempts = 0
 
-    def _submit(self, spec: Any, location: Any, attempt: int, lost: str = "") -> Any:
+    def _submit(self, group: Any, location: Any, attempt: int, lost: str = "") -> Any:
         type(self).attempts = attempt + 1
         assert self.client is not None
         key = f"doomed-{attempt}"
         future = self.client.submit(_raise_killed, key=key, pure=False)
-        self._running[key] = (future, spec, attempt, lost)
+        self._running[key] = (future, group, attempt, lost)
         return future
 
 

@@ -1,23 +1,39 @@
 """Batch recording: the simulator run as fast as it goes, its blocks into the sinks.
 
-:func:`record_simulation` is ``simulate --out FILE.mcap`` and each run of a sweep: the kernel
-steps one block while the recorder's writer thread serializes and compresses the previous one.
+:func:`record_simulation` is ``simulate --out FILE.mcap``: the kernel steps one block while the
+recorder's writer thread serializes and compresses the previous one. :func:`record_simulations`
+records several runs at once, those of one shape advanced in lock step
+(:class:`~gear_rig_sim.model.batched.SimulatorBatch`): each sweep worker's group of runs.
 """
 
 from __future__ import annotations
 
 import contextlib
+import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from gear_rig_sim.errors import GearRigError
 from gear_rig_sim.interrupts import StopRequest, stop_on_signals
 from gear_rig_sim.messages.schedule import MessageSchedule
 from gear_rig_sim.model.params import Parameters
 from gear_rig_sim.recording.recorder import ChunkPolicy
 from gear_rig_sim.recording.sink import RecorderSink
+
+
+@dataclass(frozen=True)
+class Recording:
+    """One run for :func:`record_simulations`: the arguments of :func:`record_simulation`."""
+
+    params: Parameters
+    out_path: Path
+    duration: float  #: simulated time, s
+    labels: Mapping[str, Any] | None = None
+    overrides: Mapping[str, Any] | None = None
+    config_path: str | Path | None = None
 
 
 @dataclass(frozen=True)
@@ -102,3 +118,92 @@ def record_simulation(
     return RecordResult(
         sink.path, done, done * sim.sample_period, time.perf_counter() - started, stop.is_set()
     )
+
+
+def record_simulations(recordings: Sequence[Recording], *, atomic: bool = True) -> list[RecordResult | GearRigError]:
+    """Record each run of ``recordings`` as :func:`record_simulation` does (``atomic``, no
+    signals caught), the runs of one shape and length advanced together in lock step, up to
+    LANES at a time: each file holds the messages its run recorded on its own, bit for bit.
+
+    Returns, per run, its result or the error that ended it (a bad file, a failed integration:
+    the other runs go on; an ``atomic`` run that failed leaves no file).
+    """
+    from gear_rig_sim.model.batched import shape_of
+    from gear_rig_sim.model.channels import samples_in
+    from gear_rig_sim.model.lockstep import LANES
+    from gear_rig_sim.model.simulator import Simulator
+
+    results: dict[int, RecordResult | GearRigError] = {}
+    groups: dict[tuple[Any, ...], list[tuple[int, Simulator, RecorderSink, int]]] = {}
+    for i, run in enumerate(recordings):
+        try:
+            sim = Simulator(run.params, kept=MessageSchedule(run.params).kept_rows())
+            sink = RecorderSink(run.out_path, run.params, labels=run.labels, overrides=run.overrides,
+                                config_path=run.config_path, atomic=atomic)
+        except GearRigError as error:
+            results[i] = error
+            continue
+        step = max(sink.samples_per_message, BLOCK_SAMPLES // sink.samples_per_message * sink.samples_per_message)
+        total = samples_in(run.duration, sim.sample_period)
+        groups.setdefault((shape_of(sim), total, step), []).append((i, sim, sink, total))
+    for (_, total, step), members in groups.items():
+        for start in range(0, len(members), LANES):
+            together = members[start : start + LANES]
+            if len(together) > 1:
+                results.update(_record_together(together, total, step))
+                continue
+            i = together[0][0]  # a run of its own shape: the single-run kernel (no lanes to fill)
+            run = recordings[i]
+            try:
+                results[i] = record_simulation(run.params, run.out_path, run.duration, labels=run.labels,
+                                               overrides=run.overrides, config_path=run.config_path, atomic=atomic,
+                                               catch_signals=False)
+            except GearRigError as error:
+                results[i] = error
+    return [results[i] for i in range(len(recordings))]
+
+
+def _record_together(
+    members: list[tuple[int, Any, RecorderSink, int]], total: int, step: int
+) -> dict[int, RecordResult | GearRigError]:
+    """The runs ``members`` (index, simulator, sink, samples), one shape and ``total`` samples,
+    through one :class:`~gear_rig_sim.model.batched.SimulatorBatch` in blocks of ``step``."""
+    from gear_rig_sim.model.batched import SimulatorBatch
+
+    results: dict[int, RecordResult | GearRigError] = {}
+    started = time.perf_counter()
+    open_sinks: dict[int, RecorderSink] = {}
+    for i, _, sink, _ in members:
+        try:
+            sink.open()
+            open_sinks[i] = sink
+        except GearRigError as error:
+            results[i] = error
+    lanes = [i for i, _, _, _ in members if i in open_sinks]
+    if not lanes:
+        return results
+    batch = SimulatorBatch([sim for i, sim, _, _ in members if i in open_sinks])
+    done = 0
+    try:
+        while done < total and open_sinks:
+            n = min(step, total - done)
+            for i, sim, block in zip(lanes, batch.simulators, batch.advance(n), strict=True):
+                if i not in open_sinks:
+                    continue
+                try:
+                    if isinstance(block, GearRigError):
+                        raise block
+                    open_sinks[i].write(block, sim.take_events())
+                except GearRigError as error:
+                    open_sinks.pop(i).__exit__(type(error), error, error.__traceback__)
+                    results[i] = error
+            done += n
+    finally:  # an exception leaving (SIGTERM in a worker): no run is left half written
+        leaving = sys.exc_info()
+        for i in list(open_sinks):
+            open_sinks.pop(i).__exit__(*leaving)
+    wall = (time.perf_counter() - started) / max(1, len(lanes))  # each run's share of the group's
+    for i, sim in zip(lanes, batch.simulators, strict=True):
+        sink = next(s for j, _, s, _ in members if j == i)
+        results.setdefault(i, RecordResult(sink.path, done, done * sim.sample_period, wall, False))
+    return results

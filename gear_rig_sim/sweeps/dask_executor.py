@@ -6,13 +6,14 @@ scheduler is checked before the sweep touches its output (:func:`check_scheduler
 must parse, something must accept a TCP connection there (dask itself would retry a refused one
 until its timeout), and the peer must answer as a Dask scheduler within dask's
 ``distributed.comm.timeouts.connect`` (connection, handshake and reply together; a peer that
-accepts and never answers is refused when it runs out). Every run is
-one task, :func:`gear_rig_sim.sweeps.runs.run_at`; the task writes its MCAP file itself (so the output
-location must be reachable from the workers: a shared folder or an fsspec URL) and returns
-only its manifest row, which the client writes (the manifest has one writer).
+accepts and never answers is refused when it runs out). Every group of
+runs (:func:`gear_rig_sim.sweeps.runs.groups_of`: up to 8 of one shape, recorded in lock step) is
+one task, :func:`gear_rig_sim.sweeps.runs.run_group_at`; the task writes its MCAP files itself (so
+the output location must be reachable from the workers: a shared folder or an fsspec URL) and
+returns only their manifest rows, which the client writes (the manifest has one writer).
 
 Worker deaths: the scheduler reports a task whose worker died as ``KilledWorker``; the client
-then submits the run again, at most ``retries`` times, after which the run is ``failed`` with
+then submits the group again, at most ``retries`` times, after which its runs are ``failed`` with
 the reason. The ``LocalCluster`` started here sets ``distributed.scheduler.allowed-failures``
 to 0 so that ``retries`` is the only bound; an existing scheduler also applies its own
 (default 3) before reporting ``KilledWorker``. A dead attempt's temporary file is never
@@ -46,7 +47,7 @@ from distributed.scheduler import KilledWorker
 from distributed.security import Security
 
 from gear_rig_sim.errors import ConfigError
-from gear_rig_sim.sweeps.runs import FAILED, Row, RunSpec, manifest_row, run_at, warm_up
+from gear_rig_sim.sweeps.runs import FAILED, Row, RunSpec, groups_of, manifest_row, run_group_at, warm_up
 from gear_rig_sim.sweeps.storage import Location
 
 #: LocalCluster options that keep the scheduler, the workers and their HTTP servers (the
@@ -164,7 +165,7 @@ class DaskExecutor:
         self.client: Client | None = None
         self.cluster: LocalCluster | None = None
         self._token = uuid.uuid4().hex[:8]
-        self._running: dict[str, tuple[Future, RunSpec, int, str]] = {}
+        self._running: dict[str, tuple[Future, list[RunSpec], int, str]] = {}
 
     @property
     def in_process(self) -> bool:
@@ -214,37 +215,47 @@ class DaskExecutor:
         assert scheduler is not None, "a started client has a scheduler"
         return str(scheduler.address)
 
-    def _submit(self, spec: RunSpec, location: Location, attempt: int, lost: str = "") -> Future:
-        """Submit one attempt of a run; ``lost`` says why earlier attempts were lost."""
+    def _submit(self, group: list[RunSpec], location: Location, attempt: int, lost: str = "") -> Future:
+        """Submit one attempt of a group of runs; ``lost`` says why earlier attempts were lost."""
         assert self.client is not None
-        key = f"gear_rig_sim-run-{spec.name}-{self._token}-{attempt}"
-        future = self.client.submit(run_at, spec, location, key=key, pure=False)
-        self._running[key] = (future, spec, attempt, lost)
+        key = f"gear_rig_sim-run-{group[0].name}-{len(group)}-{self._token}-{attempt}"
+        future = self.client.submit(run_group_at, group, location, key=key, pure=False)
+        self._running[key] = (future, group, attempt, lost)
         return future
 
+    def _workers(self) -> int:
+        """The cluster's workers now (at least 1)."""
+        assert self.client is not None
+        try:
+            return max(1, len(self.client.scheduler_info().get("workers", {})))
+        except Exception:  # noqa: BLE001 - the count only sizes the groups
+            return max(1, self.workers)
+
     def run(self, specs: Sequence[RunSpec], location: Location) -> Iterator[Row]:
-        """One task per run; rows as tasks finish (runs whose worker died go again)."""
+        """One task per group of runs (:func:`~gear_rig_sim.sweeps.runs.groups_of`); rows as
+        tasks finish (the runs of a task whose worker died go again)."""
         if self.client is None:
             raise RuntimeError("DaskExecutor.run outside 'with'")
-        finished = as_completed([self._submit(spec, location, 0) for spec in specs])
+        groups = groups_of(specs, self._workers())
+        finished = as_completed([self._submit(group, location, 0) for group in groups])
         for future in finished:
-            _, spec, attempt, lost = self._running.pop(future.key)
+            _, group, attempt, lost = self._running.pop(future.key)
             try:
-                row: Row = future.result()
+                rows: list[Row] = future.result()
             except KilledWorker as exc:
                 lost = f"{lost}; {exc}" if lost else str(exc)
                 if attempt < self.retries:
-                    finished.add(self._submit(spec, location, attempt + 1, lost))
+                    finished.add(self._submit(group, location, attempt + 1, lost))
                     continue
-                row = manifest_row(spec, FAILED, f"its worker died {attempt + 1} times ({lost})")
-            except Exception as exc:  # noqa: BLE001 - a task error outside the run (e.g. unpickling)
-                row = manifest_row(spec, FAILED, f"task error {type(exc).__name__}: {exc}")
+                rows = [manifest_row(spec, FAILED, f"its worker died {attempt + 1} times ({lost})") for spec in group]
+            except Exception as exc:  # noqa: BLE001 - a task error outside the runs (e.g. unpickling)
+                rows = [manifest_row(spec, FAILED, f"task error {type(exc).__name__}: {exc}") for spec in group]
             else:
                 if attempt:
                     note = f"done on attempt {attempt + 1}, after its worker died ({lost})"
-                    row = {**row, "message": f"{row['message']}; {note}" if row["message"] else note}
+                    rows = [{**row, "message": f"{row['message']}; {note}" if row["message"] else note} for row in rows]
             future.release()
-            yield row
+            yield from rows
 
 
 __all__ = ["LOOPBACK", "WARM_UP_PLUGIN", "DaskExecutor", "WarmUp", "check_scheduler", "connect_timeout"]

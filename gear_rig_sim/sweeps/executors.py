@@ -6,8 +6,12 @@ manifest row per run as runs finish, in any order. Rows only; the manifest, resu
 progress bar stay with :func:`gear_rig_sim.sweeps.sweep.run_sweep`, the only writer of the manifest.
 
 - ``local`` (:class:`LocalExecutor`): ``spawn`` worker processes on this machine.
-- ``dask`` (:class:`gear_rig_sim.sweeps.dask_executor.DaskExecutor`): one task per run on a
-  dask.distributed cluster (needs the ``dask`` extra).
+- ``dask`` (:class:`gear_rig_sim.sweeps.dask_executor.DaskExecutor`): one task per group of runs
+  on a dask.distributed cluster (needs the ``dask`` extra).
+
+Both give a task a group of runs (:func:`gear_rig_sim.sweeps.runs.groups_of`), which the worker
+records together, the runs of one shape in lock step
+(:func:`gear_rig_sim.recording.batch.record_simulations`).
 
 Every worker warms up once (:func:`gear_rig_sim.sweeps.runs.warm_up`: numba kernels, serializers)
 before its first run. An executor whose workers run inside the sweep's own process (threads)
@@ -37,7 +41,7 @@ from types import ModuleType, TracebackType
 from typing import Protocol, runtime_checkable
 
 from gear_rig_sim.errors import ConfigError
-from gear_rig_sim.sweeps.runs import FAILED, Row, RunSpec, manifest_row, run_at, warm_up
+from gear_rig_sim.sweeps.runs import FAILED, Row, RunSpec, groups_of, manifest_row, run_group_at, warm_up
 from gear_rig_sim.sweeps.storage import Location
 
 
@@ -146,38 +150,44 @@ class LocalExecutor:
         self._stop(at_once=exc is not None)
 
     def run(self, specs: Sequence[RunSpec], location: Location) -> Iterator[Row]:
-        """Runs in the pool, rows as they finish (runs lost with a dead worker go again)."""
+        """Runs in the pool, a group a task (:func:`~gear_rig_sim.sweeps.runs.groups_of`), rows
+        as they finish (the runs of a group lost with a dead worker go again)."""
         if self._pool is None:
             raise RuntimeError("LocalExecutor.run outside 'with'")
-        pending = {self._pool.submit(run_at, spec, location): (spec, 0) for spec in specs}
+        pending = {self._pool.submit(run_group_at, group, location): (group, 0)
+                   for group in groups_of(specs, self.workers)}
         while pending:
             done, _ = wait(pending, return_when=FIRST_COMPLETED)
-            lost: list[tuple[RunSpec, int]] = []
+            lost: list[tuple[list[RunSpec], int]] = []
             for future in done:
-                spec, attempt = pending.pop(future)
+                group, attempt = pending.pop(future)
                 error = future.exception()
                 if isinstance(error, BrokenProcessPool):
-                    lost.append((spec, attempt))
-                elif error is not None:  # outside the run itself (e.g. pickling)
-                    yield manifest_row(spec, FAILED, f"task error {type(error).__name__}: {error}")
+                    lost.append((group, attempt))
+                elif error is not None:  # outside the runs themselves (e.g. pickling)
+                    for spec in group:
+                        yield manifest_row(spec, FAILED, f"task error {type(error).__name__}: {error}")
                 else:
-                    yield _noted(future.result(), attempt)
+                    for row in future.result():
+                        yield _noted(row, attempt)
             if not lost:
                 continue
-            # The pool is broken: every run not finished by now fails with it.
+            # The pool is broken: every group not finished by now fails with it.
             for future in list(pending):
-                spec, attempt = pending.pop(future)
+                group, attempt = pending.pop(future)
                 if future.done() and future.exception() is None:
-                    yield _noted(future.result(), attempt)
+                    for row in future.result():
+                        yield _noted(row, attempt)
                 else:
-                    lost.append((spec, attempt))
+                    lost.append((group, attempt))
             self._stop(at_once=True)
             self._pool = self._start()
-            for spec, attempt in lost:
+            for group, attempt in lost:
                 if attempt < self.retries:
-                    pending[self._pool.submit(run_at, spec, location)] = (spec, attempt + 1)
+                    pending[self._pool.submit(run_group_at, group, location)] = (group, attempt + 1)
                 else:
-                    yield manifest_row(spec, FAILED, f"its worker process died {attempt + 1} times")
+                    for spec in group:
+                        yield manifest_row(spec, FAILED, f"its worker process died {attempt + 1} times")
 
 
 def _dask_module() -> ModuleType:

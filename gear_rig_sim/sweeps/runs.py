@@ -11,12 +11,16 @@ import hashlib
 import json
 import tempfile
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from gear_rig_sim.errors import ConfigError, GearRigError
 from gear_rig_sim.sweeps.storage import Location
+
+if TYPE_CHECKING:
+    from gear_rig_sim.model.params import Parameters
 
 #: Manifest columns, in order.
 COLUMNS = (
@@ -69,60 +73,109 @@ def manifest_row(spec: RunSpec, status: str, message: str = "", samples: int = 0
     }
 
 
+def _load(spec: RunSpec) -> Parameters | Row:
+    """The run's parameters, or its ``failed`` row."""
+    from gear_rig_sim.ros.params_file import load_params
+
+    started = time.perf_counter()
+    try:
+        return load_params(spec.base, spec.overrides)
+    except ConfigError as exc:
+        return manifest_row(spec, FAILED, f"bad parameter or override: {exc}", wall=time.perf_counter() - started)
+    except Exception as exc:  # noqa: BLE001 - a base file that changed since the sweep checked it
+        why = f"unreadable parameters ({type(exc).__name__}: {exc})"
+        return manifest_row(spec, FAILED, why, wall=time.perf_counter() - started)
+
+
 def run_one(spec: RunSpec, out_dir: str | Path) -> dict[str, Any]:
     """Record one run to ``out_dir/<name>.mcap`` (atomically); returns its manifest row.
 
     Never raises for a problem of the run itself: a bad override, a failed integration or a
     write error gives a ``failed`` row with the reason.
     """
-    from gear_rig_sim.recording.batch import record_simulation
-    from gear_rig_sim.ros.params_file import load_params
+    return run_group([spec], out_dir)[0]
+
+
+def run_group(specs: Sequence[RunSpec], out_dir: str | Path) -> list[Row]:
+    """Record the runs ``specs`` to ``out_dir`` (atomically), those of one shape together in
+    lock step (:func:`gear_rig_sim.recording.batch.record_simulations`: each file as the run
+    alone writes it); returns their manifest rows, in order. Never raises for a problem of a
+    run (its ``failed`` row has the reason), and one run's problem fails no other."""
+    from gear_rig_sim.recording.batch import Recording, record_simulations
 
     started = time.perf_counter()
+    rows: dict[int, Row] = {}
+    recordings: dict[int, Recording] = {}
+    for i, spec in enumerate(specs):
+        params = _load(spec)
+        if isinstance(params, dict):
+            rows[i] = params
+        else:
+            recordings[i] = Recording(params, Path(out_dir) / spec.file, spec.duration, labels=spec.labels,
+                                      overrides=spec.overrides, config_path=spec.base)
     try:
-        params = load_params(spec.base, spec.overrides)
-    except ConfigError as exc:
-        return manifest_row(spec, FAILED, f"bad parameter or override: {exc}", wall=time.perf_counter() - started)
-    except Exception as exc:  # noqa: BLE001 - a base file that changed since the sweep checked it
-        why = f"unreadable parameters ({type(exc).__name__}: {exc})"
-        return manifest_row(spec, FAILED, why, wall=time.perf_counter() - started)
-    try:
-        result = record_simulation(
-            params,
-            Path(out_dir) / spec.file,
-            spec.duration,
-            labels=spec.labels,
-            overrides=spec.overrides,
-            config_path=spec.base,
-            atomic=True,
-            catch_signals=False,
-        )
-    except GearRigError as exc:
-        return manifest_row(spec, FAILED, f"{type(exc).__name__}: {exc}", wall=time.perf_counter() - started)
-    except Exception as exc:  # noqa: BLE001 - one run's crash must not end the sweep
-        return manifest_row(spec, FAILED, f"unexpected {type(exc).__name__}: {exc}", wall=time.perf_counter() - started)
-    return manifest_row(spec, DONE, "", result.samples, result.wall_time)
+        results = dict(zip(recordings, record_simulations(list(recordings.values())), strict=True))
+    except Exception as exc:  # noqa: BLE001 - a crash must not end the sweep: the group's runs fail
+        wall = time.perf_counter() - started
+        results = {}
+        for i in recordings:
+            rows[i] = manifest_row(specs[i], FAILED, f"unexpected {type(exc).__name__}: {exc}", wall=wall)
+    for i, result in results.items():
+        if isinstance(result, GearRigError):
+            rows[i] = manifest_row(specs[i], FAILED, f"{type(result).__name__}: {result}",
+                                   wall=time.perf_counter() - started)
+        else:
+            rows[i] = manifest_row(specs[i], DONE, "", result.samples, result.wall_time)
+    return [rows[i] for i in range(len(specs))]
+
+
+#: The most runs of one group (the lock step's lanes, gear_rig_sim.model.lockstep.LANES).
+GROUP_RUNS = 8
+
+
+def groups_of(specs: Sequence[RunSpec], workers: int) -> list[list[RunSpec]]:
+    """The runs ``specs`` cut into the groups an executor's tasks record together: consecutive
+    runs of one base file and duration (the runs of one shape, in a sweep's usual order), 8 a
+    group where the sweep has at least 32 a worker, 4 where it has 16 (the lane loop's vector
+    width), else one a task (a small sweep keeps every worker busy to its end)."""
+    size = GROUP_RUNS if len(specs) >= 4 * GROUP_RUNS * workers else 4 if len(specs) >= 16 * workers else 1
+    groups: list[list[RunSpec]] = []
+    for spec in specs:
+        last = groups[-1] if groups else None
+        if last and len(last) < size and (last[0].base, last[0].duration) == (spec.base, spec.duration):
+            last.append(spec)
+        else:
+            groups.append([spec])
+    return groups
 
 
 def run_at(spec: RunSpec, location: Location) -> dict[str, Any]:
-    """Record one run into a sweep's location (what an executor runs); returns its row.
+    """Record one run into a sweep's location; returns its row (:func:`run_group_at`)."""
+    return run_group_at([spec], location)[0]
 
-    A folder gets the file directly (:func:`run_one`). For an fsspec URL the run records into
-    a local temporary folder (MCAP needs an ordinary file) and the finished file is uploaded
-    under a temporary name, then moved to its final name (:meth:`Location.publish`).
+
+def run_group_at(specs: Sequence[RunSpec], location: Location) -> list[Row]:
+    """Record a group of runs into a sweep's location (what an executor's task runs); returns
+    their rows.
+
+    A folder gets the files directly (:func:`run_group`). For an fsspec URL the runs record
+    into a local temporary folder (MCAP needs an ordinary file) and each finished file is
+    uploaded under a temporary name, then moved to its final name (:meth:`Location.publish`).
     """
     if not location.is_url:
-        return run_one(spec, location.folder)
+        return run_group(specs, location.folder)
     with tempfile.TemporaryDirectory(prefix="gear_rig_sim-run-") as scratch:
-        row = run_one(spec, scratch)
-        if row["status"] != DONE:
-            return row
-        try:
-            location.publish(Path(scratch) / spec.file, spec.file)
-        except Exception as exc:  # noqa: BLE001 - fsspec backends raise many kinds
-            where = location.url(spec.file)
-            return {**row, "status": FAILED, "message": f"cannot upload to {where} ({type(exc).__name__}: {exc})"}
-    return row
+        rows = run_group(specs, scratch)
+        for i, (spec, row) in enumerate(zip(specs, rows, strict=True)):
+            if row["status"] != DONE:
+                continue
+            try:
+                location.publish(Path(scratch) / spec.file, spec.file)
+            except Exception as exc:  # noqa: BLE001 - fsspec backends raise many kinds
+                where = location.url(spec.file)
+                rows[i] = {**row, "status": FAILED,
+                           "message": f"cannot upload to {where} ({type(exc).__name__}: {exc})"}
+    return rows
 
 
 def warm_up() -> float:
@@ -142,12 +195,16 @@ __all__ = [
     "COLUMNS",
     "DONE",
     "FAILED",
+    "GROUP_RUNS",
     "INTERRUPTED",
     "PENDING",
     "Row",
     "RunSpec",
+    "groups_of",
     "manifest_row",
     "run_at",
+    "run_group",
+    "run_group_at",
     "run_one",
     "warm_up",
 ]

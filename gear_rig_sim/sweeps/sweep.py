@@ -47,8 +47,9 @@ reason in the manifest. When the output fails while runs are going (an object st
 sweep stops with :class:`~gear_rig_sim.sweeps.storage.OutputError`; what it holds stays.
 
 Where the runs execute is an executor (:mod:`gear_rig_sim.sweeps.executors`): ``local`` (the process
-pool above, the default) or ``dask`` (one task per run on a dask.distributed cluster,
-:mod:`gear_rig_sim.sweeps.dask_executor`); the output may also be an fsspec URL
+pool above, the default) or ``dask`` (a dask.distributed cluster,
+:mod:`gear_rig_sim.sweeps.dask_executor`), each task a group of runs recorded together (up to 8
+of one shape in lock step); the output may also be an fsspec URL
 (:mod:`gear_rig_sim.sweeps.storage`). Either way the manifest is written here, by the client only.
 """
 
