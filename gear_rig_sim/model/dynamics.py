@@ -307,6 +307,25 @@ def _choose_part(model, mesh, fault, c, left, restart, split, q, theta1_lo, u0, 
 
 
 @inline_kernel
+def _newmark_terms(h, beta, gamma, v, a):  # type: ignore[no-untyped-def]
+    """A part of ``h`` s: (βh², γh, disp = h v + (1/2-β)h² a, vel = v + (1-γ)h a) from its start's
+    velocities ``v`` and accelerations ``a``."""
+    bdt2 = beta * h * h
+    gdt = gamma * h
+    half = h * h * (0.5 - beta)
+    rest = h * (1.0 - gamma)
+    disp = (
+        h * v[0] + half * a[0], h * v[1] + half * a[1], h * v[2] + half * a[2],
+        h * v[3] + half * a[3], h * v[4] + half * a[4], h * v[5] + half * a[5],
+    )
+    vel = (
+        v[0] + rest * a[0], v[1] + rest * a[1], v[2] + rest * a[2],
+        v[3] + rest * a[3], v[4] + rest * a[4], v[5] + rest * a[5],
+    )
+    return bdt2, gdt, disp, vel
+
+
+@inline_kernel
 def _newmark_positions(q, disp, a, bdt2):  # type: ignore[no-untyped-def]
     """x1, y1, x2, y2 (m) and the rotations dθ1, dθ2 (rad) of a step whose end acceleration is
     ``a``: q' = q + disp + βΔt² a' with disp = Δt v + (1/2-β)Δt² a from the step's start."""
@@ -637,20 +656,8 @@ def newmark_steps(st, c, model, torque, dt, n_steps, scale):  # type: ignore[no-
             if status != OK:
                 return status
             left -= h
-            # Newmark: q' = q + disp + βΔt² a', q̇' = vel + γΔt a' with disp = Δt v + (1/2-β)Δt² a
-            # and vel = v + (1-γ)Δt a from the start of the part.
-            bdt2 = beta * h * h
-            gdt = gamma * h
-            half = h * h * (0.5 - beta)
-            rest = h * (1.0 - gamma)
-            disp = (
-                h * v[0] + half * a[0], h * v[1] + half * a[1], h * v[2] + half * a[2],
-                h * v[3] + half * a[3], h * v[4] + half * a[4], h * v[5] + half * a[5],
-            )
-            vel = (
-                v[0] + rest * a[0], v[1] + rest * a[1], v[2] + rest * a[2],
-                v[3] + rest * a[3], v[4] + rest * a[4], v[5] + rest * a[5],
-            )
+            # Newmark: q' = q + disp + βΔt² a', q̇' = vel + γΔt a' from the start of the part
+            bdt2, gdt, disp, vel = _newmark_terms(h, beta, gamma, v, a)
             qx1, qy1, qx2, qy2, dth1, dth2 = _newmark_positions(q, disp, a, bdt2)  # predictor a' = a
             delta, gx, gy, cos_a, sin_a, ell = mesh_geometry(
                 model, qx1, qy1, qx2, qy2, u0 + r1 * dth1 + r2 * dth2, d, rb, cos_a0, sin_a0, sign

@@ -190,24 +190,6 @@ def _lane_wheels(lc, k):  # type: ignore[no-untyped-def]
 
 
 @inline_kernel
-def _newmark_terms(h, beta, gamma, v, a):  # type: ignore[no-untyped-def]
-    """newmark_steps' βΔt², γΔt, disp = Δt v + (1/2-β)Δt² a and vel = v + (1-γ)Δt a."""
-    bdt2 = beta * h * h
-    gdt = gamma * h
-    half = h * h * (0.5 - beta)
-    rest = h * (1.0 - gamma)
-    disp = (
-        h * v[0] + half * a[0], h * v[1] + half * a[1], h * v[2] + half * a[2],
-        h * v[3] + half * a[3], h * v[4] + half * a[4], h * v[5] + half * a[5],
-    )
-    vel = (
-        v[0] + rest * a[0], v[1] + rest * a[1], v[2] + rest * a[2],
-        v[3] + rest * a[3], v[4] + rest * a[4], v[5] + rest * a[5],
-    )
-    return bdt2, gdt, disp, vel
-
-
-@inline_kernel
 def _residual(model, wheel1, wheel2, mesh, backlash, brake, torque, km, ke, q, u0, disp, vel, a, bdt2, gdt):  # type: ignore[no-untyped-def]
     """_newton's residual at the accelerations ``a``: (res, the geometry, ℓ, the elastic force
     k_m δ - k_e, -θ̇2/BRAKE_SPEED), the contact taken on the drive flank and the brake's tanh as
@@ -323,7 +305,7 @@ def _usual_steps(st, new, lc, n_lanes, model, dt, beta, gamma, ok):  # type: ign
         km = _select(faulty, km_f, mesh_stiffness(phase_at(phase0, at), m_at, mesh.k_one, mesh.k_two))
         ke = _select(faulty, ke_f, 0.0)
         # newmark_steps: the predictor a' = a, the tangent frozen there, _newton's first residual
-        bdt2, gdt, disp, vel = _newmark_terms(h, beta, gamma, v, a)
+        bdt2, gdt, disp, vel = dyn._newmark_terms(h, beta, gamma, v, a)
         res, grad, ell, elastic, brake_rate = _residual(
             model, wheel1, wheel2, mesh, backlash, brake, torque, km, ke, q, u0, disp, vel, a, bdt2, gdt
         )
