@@ -144,8 +144,9 @@ def test_a_failing_run_gets_its_error_and_the_others_their_blocks() -> None:
 
 def test_a_batch_takes_one_shape_and_at_most_the_lanes() -> None:
     base = load_params(None, {})
-    with pytest.raises(ValueError, match="one shape"):
-        SimulatorBatch([Simulator(base), Simulator(base.with_overrides({"integrator.dt": 5e-7}))])
+    for other in ({"integrator.dt": 5e-7}, {"integrator.beta": 0.3}, {"integrator.gamma": 0.6}, {"model": "previous"}):
+        with pytest.raises(ValueError, match="one shape"):
+            SimulatorBatch([Simulator(base), Simulator(base.with_overrides(other))])
     with pytest.raises(ValueError, match=f"1 to {LANES}"):
         SimulatorBatch([Simulator(base) for _ in range(LANES + 1)])
     with pytest.raises(ValueError, match="1 to"):

@@ -60,6 +60,7 @@ def test_a_group_records_each_run_as_alone_and_a_bad_run_fails_alone(tmp_path: P
         spec("cracked", {"fault.type": "crack", "fault.tooth": 4, "fault.severity": 0.4, "sensor.seed": 2}),
         spec("stuck", {"integrator.max_iterations": 1}),
         spec("table1", {"sensor.seed": 3}, base=None),  # another shape: its own batch
+        spec("beta", {"integrator.beta": 0.3, "integrator.gamma": 0.6, "sensor.seed": 5}),  # another again
         spec("fast", {"drive.speed": 300.0, "sensor.seed": 4}),
     ]
     (tmp_path / "together").mkdir()

@@ -24,11 +24,12 @@ from gear_rig_sim.model.simulator import KernelCall, Simulator
 T = TypeVar("T")
 
 
-def shape_of(sim: Simulator) -> tuple[int, float, int, int, float]:
-    """What the simulators of one batch share: (model code, Δt s, decimation, oversampling,
-    sample period s)."""
-    return (sim._code, float(sim._constants[dyn.C_DT]), sim._decimation, sim._sensors.oversampling,
-            sim.sample_period)
+def shape_of(sim: Simulator) -> tuple[int, float, float, float, int, int, float]:
+    """What the simulators of one batch share: (model code, Δt s, Newmark's β and γ, decimation,
+    oversampling, sample period s)."""
+    c = sim._constants
+    return (sim._code, float(c[dyn.C_DT]), float(c[dyn.C_BETA]), float(c[dyn.C_GAMMA]), sim._decimation,
+            sim._sensors.oversampling, sim.sample_period)
 
 
 class SimulatorBatch:
@@ -47,8 +48,8 @@ class SimulatorBatch:
             raise ValueError(f"a batch holds 1 to {LANES} simulators (got {len(simulators)})")
         shapes = {shape_of(sim) for sim in simulators}
         if len(shapes) > 1:
-            raise ValueError(f"the simulators of a batch must have one shape (model, dt, decimation, "
-                             f"oversampling, sample period); got {sorted(shapes)}")
+            raise ValueError(f"the simulators of a batch must have one shape (model, dt, Newmark's beta and "
+                             f"gamma, decimation, oversampling, sample period); got {sorted(shapes)}")
         if len({sim.sample_index for sim in simulators}) > 1:
             raise ValueError("the simulators of a batch must be at the same sample index")
         self.simulators = list(simulators)

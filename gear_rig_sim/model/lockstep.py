@@ -317,9 +317,10 @@ def _usual_steps(st, new, lc, n_lanes, model, dt, beta, gamma, ok):  # type: ign
         err_t, err_r, ref_t, ref_r = sizes
         verify = steps - dyn.RATE_CHECK_INTERVAL * np.floor(steps / dyn.RATE_CHECK_INTERVAL) == 0.0
         limit = _select(verify, tol, accept)
-        usual = ((scalar == 0.0) & (m_p > 0.0) & (not split) & math.isfinite(m_end) & math.isfinite(ell)
-                 & _contact_kept(backlash, elastic, brake, brake_rate))
-        first = (max_it >= 1.0) & (err_t <= limit * ref_t) & (err_r <= limit * ref_r)
+        usual = ((scalar == 0.0) & (m_p > 0.0) & math.isfinite(m_p) & (not split) & math.isfinite(m_end)
+                 & math.isfinite(ell) & _contact_kept(backlash, elastic, brake, brake_rate))
+        first = ((max_it >= 1.0) & math.isfinite(err_t) & math.isfinite(err_r)  # else _newton: NOT_FINITE
+                 & (err_t <= limit * ref_t) & (err_r <= limit * ref_r))
         # _newton, it = 2 (taken in every lane, kept where the first was not accepted): the
         # geometry at the corrected accelerations, Hairer's estimate θ/(1-θ)·size, S_ACCEPT
         res, grad, ell_2, elastic, brake_rate = _residual(
@@ -396,6 +397,8 @@ def advance_lanes(states, constants, model, torques, n_samples, decimation, outs
     """:func:`gear_rig_sim.model.dynamics.advance` for the K = ``states.shape[0]`` ≤ LANES runs
     whose states (K, N_STATE) and constants (K, ...) are the rows of ``states`` and
     ``constants``, with the torques ``torques`` (K,), into ``outs`` (K, rows, ``n_samples``).
+    The runs share Δt and Newmark's β and γ (those of the first are used for the lane loop's
+    Newmark terms; gear_rig_sim.model.batched.shape_of groups by them).
 
     ``scales``, ``fault_values`` and ``defect_values`` are (K, ``n_samples``) or (K, 0): a row
     of ``scales`` of length 0 means no speed fluctuation for every run (as an empty ``scale``
