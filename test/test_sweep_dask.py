@@ -28,10 +28,12 @@ import dask
 from gear_rig_sim.cli.main import main
 from gear_rig_sim.errors import ConfigError
 from gear_rig_sim.recording import dataset
+from gear_rig_sim.recording.batch import record_simulation
+from gear_rig_sim.ros.params_file import load_params
 from gear_rig_sim.sweeps.dask_executor import LOOPBACK, WARM_UP_PLUGIN, DaskExecutor
-from gear_rig_sim.sweeps.runs import DONE, FAILED
+from gear_rig_sim.sweeps.runs import DONE, FAILED, groups_of
 from gear_rig_sim.sweeps.storage import PARTIAL_GLOB
-from gear_rig_sim.sweeps.sweep import MANIFEST_JSON, read_manifest, run_sweep
+from gear_rig_sim.sweeps.sweep import MANIFEST_JSON, load_scenario, read_manifest, run_sweep
 
 TIMING = {"wall_time"}
 
@@ -266,3 +268,35 @@ def test_cli_sweep_on_an_existing_scheduler(tmp_path: Path, cluster: Any, capsys
     with pytest.raises(SystemExit) as exit_info:
         main(["sweep", str(scenario), "--out", str(out), "--executor", "nope"])
     assert exit_info.value.code == 2 and "--executor" in capsys.readouterr().err
+
+
+@pytest.mark.slow  # the lane kernels' first compilation takes about 40 s
+@pytest.mark.integration
+def test_a_dask_sweep_of_many_runs_uploads_its_groups_as_alone(tmp_path: Path) -> None:
+    """16 runs on one Dask worker (threads of this process): 4 tasks of 4 runs in lock step,
+    uploaded to an fsspec URL; every file holds the samples of its run recorded on its own."""
+    sizes: list[int] = []
+
+    class Counting(DaskExecutor):
+        def _submit(self, group: list[Any], location: Any, attempt: int, lost: str = "") -> Any:
+            sizes.append(len(group))
+            return super()._submit(group, location, attempt, lost)
+
+    scenario = _scenario(
+        tmp_path,
+        "name: groups\nduration: 0.01\nset: {output.sample_rate: 10000.0}\n"
+        "grid: {load.drive_torque: [20.0, 30.0, 40.0, 50.0], sensor.seed: [1, 2, 3, 4]}\n",
+    )
+    runs = load_scenario(scenario).runs
+    assert [len(group) for group in groups_of(runs, 1)] == [4] * 4
+    url = "memory://gear_rig_sim_test/groups"
+    result = run_sweep(scenario, url, executor=Counting(workers=1, processes=False), progress=None)
+    assert result.ok and len(result.rows) == 16
+    assert sizes == [4] * 4
+    fs = fsspec.filesystem("memory")
+    for run in (runs[0], runs[5], runs[15]):
+        copy, alone = tmp_path / f"copy-{run.file}", tmp_path / f"alone-{run.file}"
+        copy.write_bytes(fs.cat_file(f"/gear_rig_sim_test/groups/{run.file}"))
+        record_simulation(load_params(None, run.overrides), alone, run.duration, catch_signals=False)
+        assert _signals(copy) == _signals(alone), run.name
+    fs.rm("/gear_rig_sim_test", recursive=True)
