@@ -174,6 +174,18 @@ def _block_inverse(a, b, c, e):  # type: ignore[no-untyped-def]
 
 
 @inline_kernel
+def _whole_step_factors(wheel1, wheel2, dt, beta, gamma):  # type: ignore[no-untyped-def]
+    """(1/a, 1/Schur) of each wheel's tangent block of a whole step without eccentricity
+    (:func:`_block_inverse`): a = m + γΔt c + βΔt² k, e = I + γΔt c_t (eqs. 27-28's blocks)."""
+    return (
+        _block_inverse(wheel1.mass + gamma * dt * wheel1.damping + beta * dt * dt * wheel1.stiffness, 0.0, 0.0,
+                       wheel1.inertia + gamma * dt * wheel1.torsional_damping)
+        + _block_inverse(wheel2.mass + gamma * dt * wheel2.damping + beta * dt * dt * wheel2.stiffness, 0.0, 0.0,
+                         wheel2.inertia + gamma * dt * wheel2.torsional_damping)
+    )
+
+
+@inline_kernel
 def _solve_block(eccentric, inv_a, inv_s, b, c, r0, r1, r2):  # type: ignore[no-untyped-def]
     """Solve [[a, 0, b], [0, a, c], [b, c, e]] x = r with the factors of :func:`_block_inverse`;
     a wheel that is not ``eccentric`` (b = c = 0) skips the products with zero (same result)."""
@@ -623,12 +635,7 @@ def newmark_steps(st, c, model, torque, dt, n_steps, scale):  # type: ignore[no-
     # Tangent factors of a whole step without eccentricity (the usual case), computed once:
     # per wheel a = m + γΔt c + βΔt² k, e = I + γΔt c_t (eqs. 27-28's blocks).
     no_ecc = wheel1.eccentricity == 0.0 and wheel2.eccentricity == 0.0
-    whole = (
-        _block_inverse(wheel1.mass + gamma * dt * wheel1.damping + beta * dt * dt * wheel1.stiffness, 0.0, 0.0,
-                       wheel1.inertia + gamma * dt * wheel1.torsional_damping)
-        + _block_inverse(wheel2.mass + gamma * dt * wheel2.damping + beta * dt * dt * wheel2.stiffness, 0.0, 0.0,
-                         wheel2.inertia + gamma * dt * wheel2.torsional_damping)
-    )
+    whole = _whole_step_factors(wheel1, wheel2, dt, beta, gamma)
     brake = c[C_BRAKE]
     speed_mode = c[C_SPEED_MODE] != 0.0
     set_point = scale * c[C_SPEED_SET]

@@ -100,10 +100,10 @@ def _set_lane_drive(lc, c, k, torque, scale):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def _set_lane_constants(lc, c, k, torque, scale):  # type: ignore[no-untyped-def]
-    """Lane ``k``'s column of the lane constants ``lc`` from its constants vector ``c``, its
-    torque (N m) and the drive's factor ``scale`` of this sample (the single-run kernel's
-    ``scale``): the same expressions as :func:`~gear_rig_sim.model.dynamics.newmark_steps`."""
+def _set_lane_constants(lc, c, k):  # type: ignore[no-untyped-def]
+    """Lane ``k``'s column of the lane constants ``lc`` from its constants vector ``c``, as
+    :func:`~gear_rig_sim.model.dynamics.newmark_steps` reads them, but for the rows that change
+    from sample to sample (:func:`_set_lane_drive`)."""
     dt, beta, gamma = c[dyn.C_DT], c[dyn.C_BETA], c[dyn.C_GAMMA]
     wheel1, wheel2, mesh, fault, solver = dyn._mesh_constants(c)
     lc[L_M1 * LANES + k] = wheel1.mass
@@ -140,11 +140,7 @@ def _set_lane_constants(lc, c, k, torque, scale):  # type: ignore[no-untyped-def
     lc[L_KP * LANES + k] = c[dyn.C_KP]
     lc[L_KI * LANES + k] = c[dyn.C_KI]
     lc[L_TMAX * LANES + k] = c[dyn.C_TMAX]
-    _set_lane_drive(lc, c, k, torque, scale)
-    inv_a1, inv_s1 = dyn._block_inverse(wheel1.mass + gamma * dt * wheel1.damping + beta * dt * dt * wheel1.stiffness,
-                                        0.0, 0.0, wheel1.inertia + gamma * dt * wheel1.torsional_damping)
-    inv_a2, inv_s2 = dyn._block_inverse(wheel2.mass + gamma * dt * wheel2.damping + beta * dt * dt * wheel2.stiffness,
-                                        0.0, 0.0, wheel2.inertia + gamma * dt * wheel2.torsional_damping)
+    inv_a1, inv_s1, inv_a2, inv_s2 = dyn._whole_step_factors(wheel1, wheel2, dt, beta, gamma)
     lc[L_INV_A1 * LANES + k], lc[L_INV_S1 * LANES + k] = inv_a1, inv_s1
     lc[L_INV_A2 * LANES + k], lc[L_INV_S2 * LANES + k] = inv_a2, inv_s2
     # The steps the lane loop does not take: eccentric wheels (sin θ, cos θ each step), a bearing
@@ -191,9 +187,9 @@ def _lane_wheels(lc, k):  # type: ignore[no-untyped-def]
 
 @inline_kernel
 def _residual(model, wheel1, wheel2, mesh, backlash, brake, torque, km, ke, q, u0, disp, vel, a, bdt2, gdt):  # type: ignore[no-untyped-def]
-    """_newton's residual at the accelerations ``a``: (res, the geometry, ℓ, the elastic force
-    k_m δ - k_e, -θ̇2/BRAKE_SPEED), the contact taken on the drive flank and the brake's tanh as
-    ±1 (the caller checks both)."""
+    """_newton's residual (eqs. 13-18) at the accelerations ``a``: (res, (∂δ/∂x2, ∂δ/∂y2), ℓ (m),
+    the elastic force k_m δ - k_e (N), -θ̇2/BRAKE_SPEED), the contact taken on the drive flank
+    and the brake's tanh as ±1 (the caller checks both)."""
     r1, r2 = wheel1.radius, wheel2.radius
     qx1, qy1, qx2, qy2, dth1, dth2 = dyn._newmark_positions(q, disp, a, bdt2)
     delta, gx, gy, _, _, ell = mesh_geometry(
@@ -268,11 +264,11 @@ def _write_lane(new, k, good, start, disp, vel, a_new, bdt2, gdt, r1, r2, mesh, 
 @kernel
 def _usual_steps(st, new, lc, n_lanes, model, dt, beta, gamma, ok):  # type: ignore[no-untyped-def]
     """The lane loop: one usual step of every lane from ``st`` into ``new`` (both N_STATE rows of
-    LANES); ``ok[k]`` whether lane k's step was the usual one (else ``new`` holds its start),
+    LANES); ``ok[k]`` whether lane k's step was the usual one (else ``new`` holds its start).
 
     The step of :func:`~gear_rig_sim.model.dynamics.newmark_steps` as it goes where one part
-    covers the step (no change of contact crossed) and the first residual of ``_newton`` is
-    accepted: the same helpers, in the same order, every branch a select."""
+    covers the step (no change of contact crossed) and ``_newton`` converges in one or two
+    residuals: the same helpers, in the same order, every branch a select."""
     h = dt
     for k in range(n_lanes):
         q, v, a, rest = _lane_state(st, k)
@@ -420,7 +416,7 @@ def advance_lanes(states, constants, model, torques, n_samples, decimation, outs
     for k in range(n_lanes):
         for i in range(dyn.N_STATE):
             st[i * LANES + k] = states[k, i]
-        _set_lane_constants(lc, constants[k], k, torques[k], 1.0)
+        _set_lane_constants(lc, constants[k], k)
     status, lane, done, alone = dyn.OK, 0, n_samples, 0
     for s in range(n_samples):
         for k in range(n_lanes):

@@ -203,7 +203,7 @@ def _record_together(
         for i in list(open_sinks):
             open_sinks.pop(i).__exit__(*leaving)
     wall = (time.perf_counter() - started) / max(1, len(lanes))  # each run's share of the group's
+    sinks = {i: sink for i, _, sink, _ in members}
     for i, sim in zip(lanes, batch.simulators, strict=True):
-        sink = next(s for j, _, s, _ in members if j == i)
-        results.setdefault(i, RecordResult(sink.path, done, done * sim.sample_period, wall, False))
+        results.setdefault(i, RecordResult(sinks[i].path, done, done * sim.sample_period, wall, False))
     return results
