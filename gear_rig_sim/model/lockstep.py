@@ -6,13 +6,14 @@ runs at once in the lanes of the vector unit (AVX2: four doubles per instruction
 :func:`advance_lanes` is :func:`gear_rig_sim.model.dynamics.advance` for K runs of one shape
 (model, Δt, decimation, oversampling): each output sample is its run's own (the single-run
 helpers, :func:`~gear_rig_sim.model.dynamics.write_sample`), and each Newmark step is taken in
-two passes,
+two stages,
 
-1. a lane loop that numba's LLVM vectorizes (:func:`_usual_steps`): every lane takes the
-   *usual* step, one part (no change of contact crossed, ``_choose_part``) and one or two
-   residuals of ``_newton``, through the single-run kernel's own helpers in the same order, so
-   that where it applies its result is that kernel's bit for bit; and it says whether it
-   applied (``ok``);
+1. a lane loop that numba's LLVM vectorizes, in two passes (:func:`_first_residuals`, then
+   :func:`_second_residuals` or, where no lane needs a second residual, :func:`_first_accepted`):
+   every lane takes the *usual* step, one part (no change of contact crossed, ``_choose_part``)
+   and one or two residuals of ``_newton``, through the single-run kernel's own helpers in the
+   same order, so that where it applies its result is that kernel's bit for bit; and it says
+   whether it applied (``ok``);
 2. for each lane where it did not (a change of contact crossed, a third residual, an eccentric
    wheel, a bearing defect, the potential-energy stiffness, the back flank or no contact, a
    brake below :data:`BRAKE_SATURATION` rad/s: a few steps in a thousand on Table 1's rig and
@@ -261,14 +262,20 @@ def _write_lane(new, k, good, start, disp, vel, a_new, bdt2, gdt, r1, r2, mesh, 
     new[dyn.S_INTEGRAL * LANES + k] = _select(good, integral, rest[10])
 
 
-@kernel
-def _usual_steps(st, new, lc, n_lanes, model, dt, beta, gamma, ok):  # type: ignore[no-untyped-def]
-    """The lane loop: one usual step of every lane from ``st`` into ``new`` (both N_STATE rows of
-    LANES); ``ok[k]`` whether lane k's step was the usual one (else ``new`` holds its start).
+# --- rows of the mid-step values (each LANES wide) the first pass leaves for the second -------
+(M_A, M_Z, M_KM, M_KE, M_TORQUE, M_INTEGRAL, M_GAIN, M_ELL, M_ERR_T, M_ERR_R, M_REF_T, M_REF_R,
+ M_USUAL, M_FIRST) = (0, 6, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23)
+N_MID_ROWS = 24
 
-    The step of :func:`~gear_rig_sim.model.dynamics.newmark_steps` as it goes where one part
-    covers the step (no change of contact crossed) and ``_newton`` converges in one or two
-    residuals: the same helpers, in the same order, every branch a select."""
+
+@kernel
+def _first_residuals(st, mid, lc, n_lanes, model, dt, beta, gamma):  # type: ignore[no-untyped-def]
+    """The lane loop's first pass: for every lane of ``st`` the step of
+    :func:`~gear_rig_sim.model.dynamics.newmark_steps` where one part covers it (no change of
+    contact crossed) up to ``_newton``'s first correction, into the rows of ``mid``: the
+    corrected accelerations, the tangent's z = D⁻¹g and gain, the stiffness, the motor's
+    torque, the correction's sizes, whether the step is usual and the first residual accepted.
+    Returns whether a lane needs a second residual (usual, the first not accepted)."""
     h = dt
     for k in range(n_lanes):
         q, v, a, rest = _lane_state(st, k)
@@ -317,37 +324,108 @@ def _usual_steps(st, new, lc, n_lanes, model, dt, beta, gamma, ok):  # type: ign
                  & math.isfinite(ell) & _contact_kept(backlash, elastic, brake, brake_rate))
         first = ((max_it >= 1.0) & math.isfinite(err_t) & math.isfinite(err_r)  # else _newton: NOT_FINITE
                  & (err_t <= limit * ref_t) & (err_r <= limit * ref_r))
-        # _newton, it = 2 (taken in every lane, kept where the first was not accepted): the
-        # geometry at the corrected accelerations, Hairer's estimate θ/(1-θ)·size, S_ACCEPT
-        res, grad, ell_2, elastic, brake_rate = _residual(
-            model, wheel1, wheel2, mesh, backlash, brake, torque, km, ke, q, u0, disp, vel, a_new, bdt2, gdt
-        )
-        a_2, sizes = dyn._correction(tangent, False, False, mesh_gain, grad[0], grad[1], wheel1.radius,
-                                     wheel2.radius, a_new, res)
-        err_t2, err_r2, ref_t2, ref_r2 = sizes
-        last = max(err_t / ref_t, err_r / ref_r)
-        size = max(err_t2 / ref_t2, err_r2 / ref_r2)
-        rate = size / last
-        factor = rate / (1.0 - rate)
-        contracting = rate < 1.0
-        accept_2 = _select(contracting, _select(factor > 0.0, min(dyn.ACCEPT_CAP, tol / factor), dyn.ACCEPT_CAP), 0.0)
-        second = ((not first) & (max_it >= 2.0) & math.isfinite(err_t) & math.isfinite(err_r)
-                  & ((contracting & (factor * size <= tol)) | (size <= tol))
-                  & math.isfinite(err_t2) & math.isfinite(err_r2) & math.isfinite(ell_2)
-                  & _contact_kept(backlash, elastic, brake, brake_rate))
-        good = usual & (first | second)
+        z = tangent[2]
+        mid[(M_A + 0) * LANES + k] = a_new[0]
+        mid[(M_A + 1) * LANES + k] = a_new[1]
+        mid[(M_A + 2) * LANES + k] = a_new[2]
+        mid[(M_A + 3) * LANES + k] = a_new[3]
+        mid[(M_A + 4) * LANES + k] = a_new[4]
+        mid[(M_A + 5) * LANES + k] = a_new[5]
+        mid[(M_Z + 0) * LANES + k] = z[0]
+        mid[(M_Z + 1) * LANES + k] = z[1]
+        mid[(M_Z + 2) * LANES + k] = z[2]
+        mid[(M_Z + 3) * LANES + k] = z[3]
+        mid[(M_Z + 4) * LANES + k] = z[4]
+        mid[(M_Z + 5) * LANES + k] = z[5]
+        mid[M_KM * LANES + k] = km
+        mid[M_KE * LANES + k] = ke
+        mid[M_TORQUE * LANES + k] = torque
+        mid[M_INTEGRAL * LANES + k] = integral
+        mid[M_GAIN * LANES + k] = mesh_gain
+        mid[M_ELL * LANES + k] = ell
+        mid[M_ERR_T * LANES + k] = err_t
+        mid[M_ERR_R * LANES + k] = err_r
+        mid[M_REF_T * LANES + k] = ref_t
+        mid[M_REF_R * LANES + k] = ref_r
+        mid[M_USUAL * LANES + k] = _select(usual, 1.0, 0.0)
+        mid[M_FIRST * LANES + k] = _select(first, 1.0, 0.0)
+    need = False
+    for k in range(n_lanes):
+        need |= (mid[M_USUAL * LANES + k] != 0.0) & (mid[M_FIRST * LANES + k] == 0.0)
+    return need
+
+
+@inline_kernel
+def _finish(st, new, mid, lc, n_lanes, model, dt, beta, gamma, ok, second_residual):  # type: ignore[no-untyped-def]
+    """The lane loop's second pass: _newton's second residual in every lane (taken where the
+    first was not accepted) if ``second_residual`` (a constant: no lane needs it, and the
+    lanes' steps are the first residual's, bit for bit), then the step's acceptance into
+    ``new``; ``ok[k]`` whether lane k's step was the usual one (else ``new`` holds its start)."""
+    h = dt
+    for k in range(n_lanes):
+        q, v, a, rest = _lane_state(st, k)
+        accept, u0 = rest[8], rest[2]
+        wheel1, wheel2, mesh, whole = _lane_wheels(lc, k)
+        tol = lc[L_TOL * LANES + k]
+        a_new = (mid[(M_A + 0) * LANES + k], mid[(M_A + 1) * LANES + k], mid[(M_A + 2) * LANES + k],
+                 mid[(M_A + 3) * LANES + k], mid[(M_A + 4) * LANES + k], mid[(M_A + 5) * LANES + k])
+        km, ke, torque = mid[M_KM * LANES + k], mid[M_KE * LANES + k], mid[M_TORQUE * LANES + k]
+        ell, integral = mid[M_ELL * LANES + k], mid[M_INTEGRAL * LANES + k]
+        usual, first = mid[M_USUAL * LANES + k] != 0.0, mid[M_FIRST * LANES + k] != 0.0
+        bdt2, gdt, disp, vel = dyn._newmark_terms(h, beta, gamma, v, a)
+        if second_residual:
+            backlash, brake = lc[L_BACKLASH * LANES + k] != 0.0, lc[L_BRAKE * LANES + k]
+            max_it = lc[L_MAX_IT * LANES + k]
+            err_t, err_r = mid[M_ERR_T * LANES + k], mid[M_ERR_R * LANES + k]
+            ref_t, ref_r = mid[M_REF_T * LANES + k], mid[M_REF_R * LANES + k]
+            z = (mid[(M_Z + 0) * LANES + k], mid[(M_Z + 1) * LANES + k], mid[(M_Z + 2) * LANES + k],
+                 mid[(M_Z + 3) * LANES + k], mid[(M_Z + 4) * LANES + k], mid[(M_Z + 5) * LANES + k])
+            tangent = ((whole[0], whole[1], 0.0, 0.0, whole[2], whole[3], 0.0, 0.0), (0.0, 0.0, 0.0, 0.0), z, 0.0)
+            # _newton, it = 2 (kept where the first was not accepted): the geometry at the
+            # corrected accelerations, Hairer's estimate θ/(1-θ)·size, S_ACCEPT
+            res, grad, ell_2, elastic, brake_rate = _residual(
+                model, wheel1, wheel2, mesh, backlash, brake, torque, km, ke, q, u0, disp, vel, a_new, bdt2, gdt
+            )
+            a_2, sizes = dyn._correction(tangent, False, False, mid[M_GAIN * LANES + k], grad[0], grad[1],
+                                         wheel1.radius, wheel2.radius, a_new, res)
+            err_t2, err_r2, ref_t2, ref_r2 = sizes
+            last = max(err_t / ref_t, err_r / ref_r)
+            size = max(err_t2 / ref_t2, err_r2 / ref_r2)
+            rate = size / last
+            factor = rate / (1.0 - rate)
+            contracting = rate < 1.0
+            accept_2 = _select(contracting, _select(factor > 0.0, min(dyn.ACCEPT_CAP, tol / factor), dyn.ACCEPT_CAP),
+                               0.0)
+            second = ((not first) & (max_it >= 2.0) & math.isfinite(err_t) & math.isfinite(err_r)
+                      & ((contracting & (factor * size <= tol)) | (size <= tol))
+                      & math.isfinite(err_t2) & math.isfinite(err_r2) & math.isfinite(ell_2)
+                      & _contact_kept(backlash, elastic, brake, brake_rate))
+            good = usual & (first | second)
+            a_end = (_select(first, a_new[0], a_2[0]), _select(first, a_new[1], a_2[1]),
+                     _select(first, a_new[2], a_2[2]), _select(first, a_new[3], a_2[3]),
+                     _select(first, a_new[4], a_2[4]), _select(first, a_new[5], a_2[5]))
+            ell_end, iterations, accept_end = _select(first, ell, ell_2), _select(first, 1.0, 2.0), \
+                _select(first, accept, accept_2)
+        else:
+            good = usual & first
+            a_end, ell_end, iterations, accept_end = a_new, ell, 1.0, accept
         ok[k] = good
-        a_end = (_select(first, a_new[0], a_2[0]), _select(first, a_new[1], a_2[1]),
-                 _select(first, a_new[2], a_2[2]), _select(first, a_new[3], a_2[3]),
-                 _select(first, a_new[4], a_2[4]), _select(first, a_new[5], a_2[5]))
-        start = (q, v, a, rest)
-        _write_lane(new, k, good, start, disp, vel, a_end, bdt2, gdt, wheel1.radius, wheel2.radius, mesh,
-                    km, ke, _select(first, ell, ell_2), _select(first, 1.0, 2.0), _select(first, accept, accept_2),
-                    torque, integral)
+        _write_lane(new, k, good, (q, v, a, rest), disp, vel, a_end, bdt2, gdt, wheel1.radius, wheel2.radius,
+                    mesh, km, ke, ell_end, iterations, accept_end, torque, integral)
         for i in range(dyn.S_SENSOR_VX, dyn.S_TORQUE):  # the rows no step changes
             new[i * LANES + k] = st[i * LANES + k]
         for i in range(dyn.S_DEFECT_INDEX, dyn.N_STATE):
             new[i * LANES + k] = st[i * LANES + k]
+
+
+@kernel
+def _second_residuals(st, new, mid, lc, n_lanes, model, dt, beta, gamma, ok):  # type: ignore[no-untyped-def]
+    _finish(st, new, mid, lc, n_lanes, model, dt, beta, gamma, ok, True)
+
+
+@kernel
+def _first_accepted(st, new, mid, lc, n_lanes, model, dt, beta, gamma, ok):  # type: ignore[no-untyped-def]
+    _finish(st, new, mid, lc, n_lanes, model, dt, beta, gamma, ok, False)
 
 
 @kernel
@@ -370,16 +448,31 @@ def _unusual_steps(st, lc, constants, torques, scales, n_lanes, model, dt, ok, w
 
 
 @kernel
-def _lane_steps(st, new, lc, constants, torques, scales, n_lanes, model, dt, n_steps, ok, work):  # type: ignore[no-untyped-def]
+def _lane_steps(st, new, mid, lc, constants, torques, scales, n_lanes, model, dt, n_steps, ok, work):  # type: ignore[no-untyped-def]
     """``n_steps`` Newmark steps of every lane: the usual step in the lane loop (from ``st``
     into ``new``; the two buffers then change roles), then the single-run kernel's step for
     each lane where it did not apply. Returns (status, lane, the state's buffer, the other, the
-    lane steps taken by the single-run kernel)."""
+    lane steps taken by the single-run kernel).
+
+    The usual step is the step of :func:`~gear_rig_sim.model.dynamics.newmark_steps` as it goes
+    where one part covers the step (no change of contact crossed) and ``_newton`` converges in
+    one or two residuals: the same helpers, in the same order, every branch a select, in two
+    passes over the lanes (each pass's values fit the registers better than one loop's: about
+    half of that loop's vector instructions were spills to the stack), the second residual
+    only in the steps where a lane needs it."""
     beta, gamma = constants[0, dyn.C_BETA], constants[0, dyn.C_GAMMA]
     alone = 0
     for _ in range(n_steps):
-        _usual_steps(st, new, lc, n_lanes, model, dt, beta, gamma, ok)
+        if _first_residuals(st, mid, lc, n_lanes, model, dt, beta, gamma):
+            _second_residuals(st, new, mid, lc, n_lanes, model, dt, beta, gamma, ok)
+        else:
+            _first_accepted(st, new, mid, lc, n_lanes, model, dt, beta, gamma, ok)
         st, new = new, st
+        every = True
+        for k in range(n_lanes):
+            every &= ok[k]
+        if every:
+            continue
         status, lane, count = _unusual_steps(st, lc, constants, torques, scales, n_lanes, model, dt, ok, work)
         alone += count
         if status != dyn.OK:
@@ -407,6 +500,7 @@ def advance_lanes(states, constants, model, torques, n_samples, decimation, outs
     st = np.zeros(dyn.N_STATE * LANES)
     new = np.zeros(dyn.N_STATE * LANES)
     lc = np.zeros(N_LANE_ROWS * LANES)
+    mid = np.zeros(N_MID_ROWS * LANES)
     ok = np.zeros(LANES, dtype=np.bool_)
     work = np.zeros(dyn.N_STATE)
     lane_scales = np.ones(n_lanes)
@@ -437,8 +531,8 @@ def advance_lanes(states, constants, model, torques, n_samples, decimation, outs
                 constants[k, dyn.C_DEFECT_DUTY] = defect_values[k, s]
             lane_scales[k] = scales[k, s] if modulated else 1.0
             _set_lane_drive(lc, constants[k], k, torques[k], lane_scales[k])
-        status, lane, st, new, count = _lane_steps(st, new, lc, constants, torques, lane_scales, n_lanes, model, dt,
-                                                   decimation, ok, work)
+        status, lane, st, new, count = _lane_steps(st, new, mid, lc, constants, torques, lane_scales, n_lanes, model,
+                                                   dt, decimation, ok, work)
         alone += count
         if status != dyn.OK:
             done = s
