@@ -11,7 +11,9 @@ Usage: ``python bench/bench_factory.py [--runs 100] [--workers 2] [--channels al
    processes; runs per minute, and the time 1000 such runs would take at that rate;
 3. against the plain C anchor (bench/anchor.py): the anchor's time for one healthy 1 s run of
    the same parameters (45 N m, from their steady state; steps x its ns/step) spread over the
-   workers, against the sweep's wall time per run (goal <= 0.7). The anchor has no speed
+   workers, against the sweep's wall time per run (goal <= 0.7), the anchor run right after
+   each of ``--anchor-pairs`` sweeps and the ratio taken pair by pair (the machine's speed
+   drifts by up to 1.5x between minutes). The anchor has no speed
    controller and no brake: with a file that drives in speed mode the line says so instead.
 
 ``--config FILE`` (e.g. ``config/realistic.yaml``) makes the runs on that parameter file (the
@@ -208,6 +210,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--config", type=Path, help="the runs' parameter file (default: the paper's Table 1)")
     parser.add_argument("--baseline", metavar="REV", help="also run the sweep with the package of git revision REV")
     parser.add_argument("--rounds", type=int, default=3, help="alternating rounds of --baseline")
+    parser.add_argument("--anchor-pairs", type=int, default=3,
+                        help="sweeps of this tree, each followed by the C anchor's run (the ratio pair by pair)")
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
@@ -219,25 +223,35 @@ def main(argv: list[str] | None = None) -> int:
         path = scenario(args.runs, args.channels, folder, args.config)
         if args.baseline:
             compare_with(args.baseline, path, folder, args.workers, args.rounds)
-        rate, cpu = sweep_rate(ROOT, path, folder / "out", args.workers)
-        count = len(list((folder / "out").glob("*.mcap")))
-        print(f"gear-rig-sim sweep: {count} runs with {args.workers} workers: {rate:.0f} runs per minute "
-              f"(start-up of the pool included); {cpu:.3f} CPU s per run: {120.0 / cpu:.0f} runs per minute "
-              "on 2 free cores")
-        print(f"1000 runs at that rate: {1000 / rate:.1f} min; target <= 3 min (333 runs per minute): "
-              f"{'met' if rate >= 1000 / 3 else 'NOT met'}")
-        try:
-            anchor_s = anchor_seconds_per_run(args.config)
-        except AnchorUnavailable as error:
-            print(f"C anchor: not measured ({error})")
-        else:
+        rates, cpus, ratios, anchors = [], [], [], []
+        for k in range(args.anchor_pairs):
+            out = folder / f"out-{k}"
+            rate, cpu = sweep_rate(ROOT, path, out, args.workers)
+            rates.append(rate)
+            cpus.append(cpu)
+            try:
+                anchor_s = anchor_seconds_per_run(args.config)
+            except AnchorUnavailable as error:
+                print(f"C anchor: not measured ({error})")
+                break
             if anchor_s is None:
                 print("C anchor: not comparable (the file drives in speed mode; the anchor has no speed controller)")
-            else:
-                wall = 60.0 / rate
-                print(f"C anchor (cc -O3): {anchor_s:.3f} s per 1 s run; sweep wall per run {wall:.3f} s; "
-                      f"sweep wall per run / (C anchor per run / workers) = {wall / (anchor_s / args.workers):.2f} "
-                      "(goal <= 0.7)")
+                break
+            anchors.append(anchor_s)
+            ratios.append(60.0 / rate / (anchor_s / args.workers))
+        count = len(list(out.glob("*.mcap")))
+        rate, cpu = statistics.median(rates), statistics.median(cpus)
+        print(f"gear-rig-sim sweep: {count} runs with {args.workers} workers: {rate:.0f} runs per minute "
+              f"(start-up of the pool included; median of {len(rates)}: {', '.join(f'{v:.0f}' for v in rates)}); "
+              f"{cpu:.3f} CPU s per run: {120.0 / cpu:.0f} runs per minute on 2 free cores")
+        print(f"1000 runs at that rate: {1000 / rate:.1f} min; target <= 3 min (333 runs per minute): "
+              f"{'met' if rate >= 1000 / 3 else 'NOT met'}")
+        if ratios:
+            ratio = statistics.median(ratios)
+            print(f"C anchor (cc -O3), measured right after each sweep: {statistics.median(anchors):.3f} s per 1 s run "
+                  f"({', '.join(f'{v:.3f}' for v in anchors)}); sweep wall per run / (C anchor per run / workers), "
+                  f"pair by pair: median {ratio:.2f} ({', '.join(f'{v:.2f}' for v in ratios)}); goal <= 0.7: "
+                  f"{'met' if ratio <= 0.7 else 'NOT met'}")
     return 0
 
 
