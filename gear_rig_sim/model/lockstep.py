@@ -268,6 +268,24 @@ def _write_lane(new, k, good, start, disp, vel, a_new, bdt2, gdt, r1, r2, mesh, 
 N_MID_ROWS = 24
 
 
+@inline_kernel
+def _six(rows, row, k):  # type: ignore[no-untyped-def]
+    """Lane ``k`` of the six rows of ``rows`` from ``row`` on, as a tuple."""
+    return (rows[row * LANES + k], rows[(row + 1) * LANES + k], rows[(row + 2) * LANES + k],
+            rows[(row + 3) * LANES + k], rows[(row + 4) * LANES + k], rows[(row + 5) * LANES + k])
+
+
+@inline_kernel
+def _put_six(rows, row, k, values):  # type: ignore[no-untyped-def]
+    """Lane ``k`` of the six rows of ``rows`` from ``row`` on set to the tuple ``values``."""
+    rows[row * LANES + k] = values[0]
+    rows[(row + 1) * LANES + k] = values[1]
+    rows[(row + 2) * LANES + k] = values[2]
+    rows[(row + 3) * LANES + k] = values[3]
+    rows[(row + 4) * LANES + k] = values[4]
+    rows[(row + 5) * LANES + k] = values[5]
+
+
 @kernel
 def _first_residuals(st, mid, lc, n_lanes, model, dt, beta, gamma):  # type: ignore[no-untyped-def]
     """The lane loop's first pass: for every lane of ``st`` the step of
@@ -324,19 +342,8 @@ def _first_residuals(st, mid, lc, n_lanes, model, dt, beta, gamma):  # type: ign
                  & math.isfinite(ell) & _contact_kept(backlash, elastic, brake, brake_rate))
         first = ((max_it >= 1.0) & math.isfinite(err_t) & math.isfinite(err_r)  # else _newton: NOT_FINITE
                  & (err_t <= limit * ref_t) & (err_r <= limit * ref_r))
-        z = tangent[2]
-        mid[(M_A + 0) * LANES + k] = a_new[0]
-        mid[(M_A + 1) * LANES + k] = a_new[1]
-        mid[(M_A + 2) * LANES + k] = a_new[2]
-        mid[(M_A + 3) * LANES + k] = a_new[3]
-        mid[(M_A + 4) * LANES + k] = a_new[4]
-        mid[(M_A + 5) * LANES + k] = a_new[5]
-        mid[(M_Z + 0) * LANES + k] = z[0]
-        mid[(M_Z + 1) * LANES + k] = z[1]
-        mid[(M_Z + 2) * LANES + k] = z[2]
-        mid[(M_Z + 3) * LANES + k] = z[3]
-        mid[(M_Z + 4) * LANES + k] = z[4]
-        mid[(M_Z + 5) * LANES + k] = z[5]
+        _put_six(mid, M_A, k, a_new)
+        _put_six(mid, M_Z, k, tangent[2])
         mid[M_KM * LANES + k] = km
         mid[M_KE * LANES + k] = ke
         mid[M_TORQUE * LANES + k] = torque
@@ -367,8 +374,7 @@ def _finish(st, new, mid, lc, n_lanes, model, dt, beta, gamma, ok, second_residu
         accept, u0 = rest[8], rest[2]
         wheel1, wheel2, mesh, whole = _lane_wheels(lc, k)
         tol = lc[L_TOL * LANES + k]
-        a_new = (mid[(M_A + 0) * LANES + k], mid[(M_A + 1) * LANES + k], mid[(M_A + 2) * LANES + k],
-                 mid[(M_A + 3) * LANES + k], mid[(M_A + 4) * LANES + k], mid[(M_A + 5) * LANES + k])
+        a_new = _six(mid, M_A, k)
         km, ke, torque = mid[M_KM * LANES + k], mid[M_KE * LANES + k], mid[M_TORQUE * LANES + k]
         ell, integral = mid[M_ELL * LANES + k], mid[M_INTEGRAL * LANES + k]
         usual, first = mid[M_USUAL * LANES + k] != 0.0, mid[M_FIRST * LANES + k] != 0.0
@@ -378,8 +384,7 @@ def _finish(st, new, mid, lc, n_lanes, model, dt, beta, gamma, ok, second_residu
             max_it = lc[L_MAX_IT * LANES + k]
             err_t, err_r = mid[M_ERR_T * LANES + k], mid[M_ERR_R * LANES + k]
             ref_t, ref_r = mid[M_REF_T * LANES + k], mid[M_REF_R * LANES + k]
-            z = (mid[(M_Z + 0) * LANES + k], mid[(M_Z + 1) * LANES + k], mid[(M_Z + 2) * LANES + k],
-                 mid[(M_Z + 3) * LANES + k], mid[(M_Z + 4) * LANES + k], mid[(M_Z + 5) * LANES + k])
+            z = _six(mid, M_Z, k)
             tangent = ((whole[0], whole[1], 0.0, 0.0, whole[2], whole[3], 0.0, 0.0), (0.0, 0.0, 0.0, 0.0), z, 0.0)
             # _newton, it = 2 (kept where the first was not accepted): the geometry at the
             # corrected accelerations, Hairer's estimate θ/(1-θ)·size, S_ACCEPT
