@@ -10,9 +10,11 @@ RMW) are removed.
 from __future__ import annotations
 
 import os
+import signal
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
@@ -53,3 +55,37 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     loadfile``, scripts/test.sh) then start the long files early and the quick ones fill in behind."""
     long_files = {item.path for item in items if any(item.get_closest_marker(m) for m in ("integration", "slow"))}
     items.sort(key=lambda item: item.path not in long_files)
+
+
+_STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
+_blocked_after: list[str] = []
+
+
+@pytest.fixture(autouse=True)
+def _stop_signals_unblocked(request: pytest.FixtureRequest) -> Iterator[None]:
+    """Each test starts with SIGINT and SIGTERM unblocked in this process, so that the rigs and
+    commands it starts (which inherit the signal mask) stop on them. Once, on a fresh clone, a
+    test process had both blocked after some earlier test's in-process libraries, and the
+    Ctrl-C and SIGTERM tests that ran after it in the same process failed; the tests after which
+    that happens are named at the end of the run."""
+    yield
+    blocked = _STOP_SIGNALS & set(signal.pthread_sigmask(signal.SIG_BLOCK, []))
+    if blocked:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, blocked)
+        _blocked_after.append(f"{request.node.nodeid} ({', '.join(sorted(s.name for s in blocked))})")
+
+
+def pytest_terminal_summary(terminalreporter: pytest.TerminalReporter) -> None:
+    for nodeid in _blocked_after:
+        terminalreporter.write_line(f"stop signals found blocked after {nodeid}; unblocked for the next test")
+
+
+def pytest_sessionfinish(session: pytest.Session) -> None:
+    output = getattr(session.config, "workeroutput", None)  # a pytest-xdist worker: to the controller
+    if output is not None:
+        output["stop_signals_blocked_after"] = list(_blocked_after)
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_testnodedown(node: Any, error: object) -> None:
+    _blocked_after.extend(getattr(node, "workeroutput", {}).get("stop_signals_blocked_after", []))
