@@ -58,34 +58,45 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
 
 
 _STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
-_blocked_after: list[str] = []
+_changed_by: list[str] = []
 
 
-@pytest.fixture(autouse=True)
-def _stop_signals_unblocked(request: pytest.FixtureRequest) -> Iterator[None]:
-    """Each test starts with SIGINT and SIGTERM unblocked in this process, so that the rigs and
-    commands it starts (which inherit the signal mask) stop on them. Once, on a fresh clone, a
-    test process had both blocked after some earlier test's in-process libraries, and the
-    Ctrl-C and SIGTERM tests that ran after it in the same process failed; the tests after which
-    that happens are named at the end of the run."""
-    yield
+def _restore_stop_signals() -> list[str]:
+    """SIGINT and SIGTERM unblocked and not ignored in this thread and process; what was not."""
     blocked = _STOP_SIGNALS & set(signal.pthread_sigmask(signal.SIG_BLOCK, []))
     if blocked:
         signal.pthread_sigmask(signal.SIG_UNBLOCK, blocked)
-        _blocked_after.append(f"{request.node.nodeid} ({', '.join(sorted(s.name for s in blocked))})")
+    ignored = {sig for sig in _STOP_SIGNALS if signal.getsignal(sig) == signal.SIG_IGN}
+    for sig in ignored:
+        signal.signal(sig, signal.default_int_handler if sig == signal.SIGINT else signal.SIG_DFL)
+    return [f"{s.name} blocked" for s in sorted(blocked)] + [f"{s.name} ignored" for s in sorted(ignored)]
+
+
+@pytest.fixture(autouse=True)
+def _stop_signals_restored(request: pytest.FixtureRequest) -> Iterator[None]:
+    """Each test runs with SIGINT and SIGTERM neither blocked nor ignored, so that the rigs and
+    commands it starts stop on them: a child inherits an ignored signal and the signal mask, and a
+    suite started as a background job of a non-interactive shell (``cmd &`` in a script) has
+    SIGINT ignored in every process (POSIX), where the Ctrl-C tests of a command's start-up and a
+    served rig's SIGTERM failed. A test that leaves them changed is named at the end of the run."""
+    _restore_stop_signals()
+    yield
+    changed = _restore_stop_signals()
+    if changed:
+        _changed_by.append(f"{request.node.nodeid} ({', '.join(changed)})")
 
 
 def pytest_terminal_summary(terminalreporter: pytest.TerminalReporter) -> None:
-    for nodeid in _blocked_after:
-        terminalreporter.write_line(f"stop signals found blocked after {nodeid}; unblocked for the next test")
+    for nodeid in _changed_by:
+        terminalreporter.write_line(f"stop signals left changed by {nodeid}; restored for the next test")
 
 
 def pytest_sessionfinish(session: pytest.Session) -> None:
     output = getattr(session.config, "workeroutput", None)  # a pytest-xdist worker: to the controller
     if output is not None:
-        output["stop_signals_blocked_after"] = list(_blocked_after)
+        output["stop_signals_changed_by"] = list(_changed_by)
 
 
 @pytest.hookimpl(optionalhook=True)
 def pytest_testnodedown(node: Any, error: object) -> None:
-    _blocked_after.extend(getattr(node, "workeroutput", {}).get("stop_signals_blocked_after", []))
+    _changed_by.extend(getattr(node, "workeroutput", {}).get("stop_signals_changed_by", []))
