@@ -519,17 +519,12 @@ def advance_lanes(states, constants, model, torques, n_samples, decimation, outs
     status, lane, done, alone = dyn.OK, 0, n_samples, 0
     for s in range(n_samples):
         for k in range(n_lanes):
-            for i in range(dyn.N_STATE):
-                work[i] = st[i * LANES + k]
+            lane = st[k::LANES]  # lane k's state, a view (the sample's own rows written in place)
             out = outs[k]
             if s % full_every == 0:
-                dyn.write_sample(work, constants[k], model, out, s, (first_index + s) * sample_period, decimation * dt)
+                dyn.write_sample(lane, constants[k], model, out, s, (first_index + s) * sample_period, decimation * dt)
             else:
-                dyn.write_motion(work, constants[k], out, s, (first_index + s) * sample_period, decimation * dt)
-            for i in range(dyn.S_SENSOR_VX, dyn.S_SENSOR_SET + 1):  # the rows a sample changes
-                st[i * LANES + k] = work[i]
-            st[dyn.S_DEFECT_INDEX * LANES + k] = work[dyn.S_DEFECT_INDEX]
-            st[dyn.S_DEFECT_START * LANES + k] = work[dyn.S_DEFECT_START]
+                dyn.write_motion(lane, constants[k], out, s, (first_index + s) * sample_period, decimation * dt)
             if growing:
                 constants[k, fault_slots[k]] = fault_values[k, s]
             if defect_growing:
