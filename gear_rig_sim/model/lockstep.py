@@ -518,13 +518,13 @@ def advance_lanes(states, constants, model, torques, n_samples, decimation, outs
         _set_lane_constants(lc, constants[k], k)
     status, lane, done, alone = dyn.OK, 0, n_samples, 0
     for s in range(n_samples):
+        t = (first_index + s) * sample_period
         for k in range(n_lanes):
-            lane = st[k::LANES]  # lane k's state, a view (the sample's own rows written in place)
-            out = outs[k]
+            lane_state = st[k::LANES]  # a view: the sample's own rows written in place
             if s % full_every == 0:
-                dyn.write_sample(lane, constants[k], model, out, s, (first_index + s) * sample_period, decimation * dt)
+                dyn.write_sample(lane_state, constants[k], model, outs[k], s, t, decimation * dt)
             else:
-                dyn.write_motion(lane, constants[k], out, s, (first_index + s) * sample_period, decimation * dt)
+                dyn.write_motion(lane_state, constants[k], outs[k], s, t, decimation * dt)
             if growing:
                 constants[k, fault_slots[k]] = fault_values[k, s]
             if defect_growing:
