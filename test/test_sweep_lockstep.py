@@ -11,6 +11,7 @@ import pytest
 from rosbags.highlevel import AnyReader
 
 from gear_rig_sim.messages.interface import TYPESTORE
+from gear_rig_sim.model.lockstep import LANES
 from gear_rig_sim.recording.batch import record_simulation
 from gear_rig_sim.ros.params_file import load_params
 from gear_rig_sim.sweeps.runs import DONE, FAILED, GROUP_RUNS, RunSpec, groups_of, run_group
@@ -48,6 +49,7 @@ def test_groups_follow_the_sweeps_size_and_its_runs_of_one_base_and_duration() -
     assert sizes(15, 1) == [1] * 15  # a small sweep: every worker busy to its end
     assert sizes(16, 1) == [4] * 4
     assert sizes(40, 2) == [4] * 10
+    assert GROUP_RUNS == LANES  # a group fills the lock step's lanes
     assert sizes(70, 2) == [GROUP_RUNS] * 8 + [6]
     mixed = [spec(f"a{i}", {}) for i in range(10)] + [spec(f"b{i}", {}, duration=0.01) for i in range(6)]
     assert [len(group) for group in groups_of(mixed, 1)] == [4, 4, 2, 4, 2]

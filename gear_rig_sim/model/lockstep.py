@@ -153,14 +153,35 @@ def _set_lane_constants(lc, c, k):  # type: ignore[no-untyped-def]
 
 
 @inline_kernel
+def _six(rows, row, k):  # type: ignore[no-untyped-def]
+    """Lane ``k`` of the six rows of ``rows`` from ``row`` on, as a tuple."""
+    return (rows[row * LANES + k], rows[(row + 1) * LANES + k], rows[(row + 2) * LANES + k],
+            rows[(row + 3) * LANES + k], rows[(row + 4) * LANES + k], rows[(row + 5) * LANES + k])
+
+
+@inline_kernel
+def _put_six(rows, row, k, values):  # type: ignore[no-untyped-def]
+    """Lane ``k`` of the six rows of ``rows`` from ``row`` on set to the tuple ``values``."""
+    rows[row * LANES + k] = values[0]
+    rows[(row + 1) * LANES + k] = values[1]
+    rows[(row + 2) * LANES + k] = values[2]
+    rows[(row + 3) * LANES + k] = values[3]
+    rows[(row + 4) * LANES + k] = values[4]
+    rows[(row + 5) * LANES + k] = values[5]
+
+
+@inline_kernel
+def _choose_six(condition, if_true, if_false):  # type: ignore[no-untyped-def]
+    """The tuple ``if_true`` where ``condition``, else ``if_false``, element by element (selects)."""
+    return (_select(condition, if_true[0], if_false[0]), _select(condition, if_true[1], if_false[1]),
+            _select(condition, if_true[2], if_false[2]), _select(condition, if_true[3], if_false[3]),
+            _select(condition, if_true[4], if_false[4]), _select(condition, if_true[5], if_false[5]))
+
+
+@inline_kernel
 def _lane_state(st, k):  # type: ignore[no-untyped-def]
     """Lane ``k`` of the state rows ``st``: q, q̇, q̈ and the scalars the step reads."""
-    q = (st[0 * LANES + k], st[1 * LANES + k], st[2 * LANES + k],
-         st[3 * LANES + k], st[4 * LANES + k], st[5 * LANES + k])
-    v = (st[6 * LANES + k], st[7 * LANES + k], st[8 * LANES + k],
-         st[9 * LANES + k], st[10 * LANES + k], st[11 * LANES + k])
-    a = (st[12 * LANES + k], st[13 * LANES + k], st[14 * LANES + k],
-         st[15 * LANES + k], st[16 * LANES + k], st[17 * LANES + k])
+    q, v, a = _six(st, dyn.S_Q, k), _six(st, dyn.S_V, k), _six(st, dyn.S_A, k)
     rest = (st[dyn.S_TH1_LO * LANES + k], st[dyn.S_TH2_LO * LANES + k], st[dyn.S_U * LANES + k],
             st[dyn.S_KM * LANES + k], st[dyn.S_KE * LANES + k], st[dyn.S_MP * LANES + k],
             st[dyn.S_ITERS * LANES + k], st[dyn.S_STEPS * LANES + k], st[dyn.S_ACCEPT * LANES + k],
@@ -231,24 +252,9 @@ def _write_lane(new, k, good, start, disp, vel, a_new, bdt2, gdt, r1, r2, mesh, 
     hi1, lo1n = dyn._kahan_add(q[2], lo1, dth1)
     hi2, lo2n = dyn._kahan_add(q[5], lo2, dth2)
     velocity = dyn._newmark_velocities(vel, a_new, gdt)
-    new[0 * LANES + k] = _select(good, x1n, q[0])
-    new[1 * LANES + k] = _select(good, y1n, q[1])
-    new[2 * LANES + k] = _select(good, hi1, q[2])
-    new[3 * LANES + k] = _select(good, x2n, q[3])
-    new[4 * LANES + k] = _select(good, y2n, q[4])
-    new[5 * LANES + k] = _select(good, hi2, q[5])
-    new[(dyn.S_V + 0) * LANES + k] = _select(good, velocity[0], v[0])
-    new[(dyn.S_V + 1) * LANES + k] = _select(good, velocity[1], v[1])
-    new[(dyn.S_V + 2) * LANES + k] = _select(good, velocity[2], v[2])
-    new[(dyn.S_V + 3) * LANES + k] = _select(good, velocity[3], v[3])
-    new[(dyn.S_V + 4) * LANES + k] = _select(good, velocity[4], v[4])
-    new[(dyn.S_V + 5) * LANES + k] = _select(good, velocity[5], v[5])
-    new[(dyn.S_A + 0) * LANES + k] = _select(good, a_new[0], a[0])
-    new[(dyn.S_A + 1) * LANES + k] = _select(good, a_new[1], a[1])
-    new[(dyn.S_A + 2) * LANES + k] = _select(good, a_new[2], a[2])
-    new[(dyn.S_A + 3) * LANES + k] = _select(good, a_new[3], a[3])
-    new[(dyn.S_A + 4) * LANES + k] = _select(good, a_new[4], a[4])
-    new[(dyn.S_A + 5) * LANES + k] = _select(good, a_new[5], a[5])
+    _put_six(new, dyn.S_Q, k, _choose_six(good, (x1n, y1n, hi1, x2n, y2n, hi2), q))
+    _put_six(new, dyn.S_V, k, _choose_six(good, velocity, v))
+    _put_six(new, dyn.S_A, k, _choose_six(good, a_new, a))
     new[dyn.S_TH1_LO * LANES + k] = _select(good, lo1n, rest[0])
     new[dyn.S_TH2_LO * LANES + k] = _select(good, lo2n, rest[1])
     new[dyn.S_U * LANES + k] = _select(good, u0 + r1 * dth1 + r2 * dth2, rest[2])
@@ -266,24 +272,6 @@ def _write_lane(new, k, good, start, disp, vel, a_new, bdt2, gdt, r1, r2, mesh, 
 (M_A, M_Z, M_KM, M_KE, M_TORQUE, M_INTEGRAL, M_GAIN, M_ELL, M_ERR_T, M_ERR_R, M_REF_T, M_REF_R,
  M_USUAL, M_FIRST) = (0, 6, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23)
 N_MID_ROWS = 24
-
-
-@inline_kernel
-def _six(rows, row, k):  # type: ignore[no-untyped-def]
-    """Lane ``k`` of the six rows of ``rows`` from ``row`` on, as a tuple."""
-    return (rows[row * LANES + k], rows[(row + 1) * LANES + k], rows[(row + 2) * LANES + k],
-            rows[(row + 3) * LANES + k], rows[(row + 4) * LANES + k], rows[(row + 5) * LANES + k])
-
-
-@inline_kernel
-def _put_six(rows, row, k, values):  # type: ignore[no-untyped-def]
-    """Lane ``k`` of the six rows of ``rows`` from ``row`` on set to the tuple ``values``."""
-    rows[row * LANES + k] = values[0]
-    rows[(row + 1) * LANES + k] = values[1]
-    rows[(row + 2) * LANES + k] = values[2]
-    rows[(row + 3) * LANES + k] = values[3]
-    rows[(row + 4) * LANES + k] = values[4]
-    rows[(row + 5) * LANES + k] = values[5]
 
 
 @kernel
@@ -406,9 +394,7 @@ def _finish(st, new, mid, lc, n_lanes, model, dt, beta, gamma, ok, second_residu
                       & math.isfinite(err_t2) & math.isfinite(err_r2) & math.isfinite(ell_2)
                       & _contact_kept(backlash, elastic, brake, brake_rate))
             good = usual & (first | second)
-            a_end = (_select(first, a_new[0], a_2[0]), _select(first, a_new[1], a_2[1]),
-                     _select(first, a_new[2], a_2[2]), _select(first, a_new[3], a_2[3]),
-                     _select(first, a_new[4], a_2[4]), _select(first, a_new[5], a_2[5]))
+            a_end = _choose_six(first, a_new, a_2)
             ell_end, iterations, accept_end = _select(first, ell, ell_2), _select(first, 1.0, 2.0), \
                 _select(first, accept, accept_2)
         else:

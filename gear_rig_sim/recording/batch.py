@@ -52,6 +52,12 @@ class RecordResult:
 BLOCK_SAMPLES = 2500
 
 
+def _block_step(sink: RecorderSink) -> int:
+    """Samples per kernel call for ``sink``: about BLOCK_SAMPLES, in whole messages."""
+    per_message = sink.samples_per_message
+    return max(per_message, BLOCK_SAMPLES // per_message * per_message)
+
+
 def record_simulation(
     params: Parameters,
     out_path: str | Path,
@@ -97,7 +103,7 @@ def record_simulation(
     sink = RecorderSink(
         out_path, params, labels=labels, overrides=overrides, config_path=config_path, atomic=atomic, chunks=chunks
     )
-    step = max(sink.samples_per_message, BLOCK_SAMPLES // sink.samples_per_message * sink.samples_per_message)
+    step = _block_step(sink)
     started = time.perf_counter()
     done = 0
     try:
@@ -143,7 +149,7 @@ def record_simulations(recordings: Sequence[Recording], *, atomic: bool = True) 
         except GearRigError as error:
             results[i] = error
             continue
-        step = max(sink.samples_per_message, BLOCK_SAMPLES // sink.samples_per_message * sink.samples_per_message)
+        step = _block_step(sink)
         total = samples_in(run.duration, sim.sample_period)
         groups.setdefault((shape_of(sim), total, step), []).append((i, sim, sink, total))
     for (_, total, step), members in groups.items():
