@@ -31,7 +31,7 @@ from gear_rig_sim.messages import schedule
 from gear_rig_sim.model import simulator
 from gear_rig_sim.ros import rig
 
-SPENT = dict.fromkeys(("advance", "publish", "tick", "messages", "serialize", "write"), 0.0)
+SPENT = dict.fromkeys(("advance", "publish", "tick", "messages", "serialize", "write", "diagnostics"), 0.0)
 
 
 def timed(function: Callable[..., Any], key: str) -> Callable[..., Any]:
@@ -52,6 +52,7 @@ def main(argv: Sequence[str]) -> None:
     simulator.Simulator.advance = timed(simulator.Simulator.advance, "advance")  # type: ignore[method-assign]
     rig.Rig._publish_block = timed(rig.Rig._publish_block, "publish")  # type: ignore[method-assign]
     rig.Rig.tick = timed(rig.Rig.tick, "tick")  # type: ignore[method-assign]
+    rig.Rig.publish_diagnostics = timed(rig.Rig.publish_diagnostics, "diagnostics")  # type: ignore[method-assign]
     schedule.MessageSchedule.messages = timed(schedule.MessageSchedule.messages, "messages")  # type: ignore[method-assign]
     schedule.cdr.serialize = timed(schedule.cdr.serialize, "serialize")  # type: ignore[attr-defined]
     publish = rig.Rig._publish
@@ -76,7 +77,8 @@ def main(argv: Sequence[str]) -> None:
                 f"advance {share['advance']:.1f}, publish {share['publish']:.1f} (messages "
                 f"{share['messages']:.2f}, CDR {share['serialize']:.2f}, publish calls {share['write']:.2f}), "
                 f"rest of the ticks {share['tick'] - share['advance'] - share['publish']:.1f}, "
-                f"outside the ticks {100.0 * cpu / wall - share['tick']:.1f}\n"
+                f"outside the ticks {100.0 * cpu / wall - share['tick']:.1f} "
+                f"(/diagnostics {share['diagnostics']:.2f})\n"
             )
 
     rig.Rig.run = measured  # type: ignore[method-assign]

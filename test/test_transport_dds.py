@@ -225,6 +225,32 @@ def test_publish_subscribe_in_process(pair: tuple[dds.DdsTransport, dds.DdsTrans
 
 
 @pytest.mark.integration
+def test_samples_that_arrive_during_a_callback_are_taken_after_it(
+    pair: tuple[dds.DdsTransport, dds.DdsTransport],
+) -> None:
+    """spin takes from the readers only after a wait that did not time out: a command that
+    arrives while a timer's callback runs (no wait in progress) still reaches its callback, at
+    the next turn of the loop."""
+    rig, client = pair
+    spec = TOPICS["torque_cmd"]
+    publisher = client.create_publisher(TopicSpec("/gear_rig/torque_cmd", spec.msgtype, spec.qos, "", ""))
+    commands: list[float] = []
+    rig.create_subscription(spec, lambda msg: (commands.append(msg.data), rig.request_stop()))
+    sent: list[float] = []
+
+    def busy_tick() -> None:  # a long tick: the command is written while no wait is in progress
+        publisher.publish(m.float64_msg(25.0))
+        sent.append(rig.now())
+        time.sleep(0.05)
+
+    rig.create_timer(0.1, busy_tick)
+    rig.create_timer(DEADLINE, rig.request_stop)
+    rig.spin()
+    assert commands and commands[0] == 25.0
+    assert rig.now() - sent[-1] < 1.0  # taken within the tick that followed, not at the deadline
+
+
+@pytest.mark.integration
 def test_timers_run_from_spin(pair: tuple[dds.DdsTransport, dds.DdsTransport]) -> None:
     rig, _ = pair
     calls: list[float] = []

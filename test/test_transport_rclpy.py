@@ -263,6 +263,31 @@ def test_a_stop_wakes_the_executor_thread_at_once(monkeypatch: pytest.MonkeyPatc
         transport.shutdown()
 
 
+@pytest.mark.integration
+def test_a_shutdown_of_the_nodes_context_ends_spin() -> None:
+    """spin() watches no context in its loop: a shutdown of the node's context from elsewhere
+    (``rclpy.shutdown(context=...)``) ends it all the same, through the context's callback."""
+    import threading
+
+    import rclpy
+
+    from gear_rig_sim.ros.transport import rclpy_backend
+
+    transport = rclpy_backend.RclpyTransport("shutdown_probe")
+    returned = threading.Event()
+    spinner = threading.Thread(target=lambda: (transport.spin(), returned.set()), daemon=True)
+    try:
+        spinner.start()
+        time.sleep(0.5)
+        assert not returned.is_set()
+        rclpy.shutdown(context=transport.node.context)
+        assert returned.wait(20.0), "spin() went on after its context was shut down"
+    finally:
+        transport.request_stop()
+        spinner.join(30.0)
+        transport.shutdown()
+
+
 @pytest.mark.linter
 def test_rclpy_side_type_checks_against_rclpy_sources(tmp_path: Path) -> None:
     """mypy (a test dependency: no skipping) reads rclpy's own typed sources (py.typed)."""

@@ -510,6 +510,7 @@ class DdsTransport:
         self._waitset.attach(self._guard)
         self._stop = threading.Event()
         self._timers = TimerSchedule()
+        self._pending = True  # whether a reader may hold samples (the last wait was not a timeout)
         self._subscriptions: list[_Subscription] = []
         self._publishers: list[DdsPublisherHandle] = []
         self._writer_gids: list[bytes] = []
@@ -583,6 +584,7 @@ class DdsTransport:
         condition = ReadCondition(reader, SampleState.Any | ViewState.Any | InstanceState.Any)
         self._waitset.attach(condition)
         self._subscriptions.append(_Subscription(reader, condition, topic.msgtype, callback))
+        self._pending = True
         self._reader_gids.append(reader.guid.bytes)
         self._announce()
 
@@ -644,10 +646,15 @@ class DdsTransport:
     def spin_once(self, timeout: float) -> None:
         """Run due timers and received messages, waiting up to ``timeout`` s for work."""
         self._timers.run_due()
-        self._take_all()
+        if self._pending:
+            self._take_all()
         wait = self._timers.wait_time(timeout)
         if wait > 0.0 and not self._stop.is_set():
-            self._waitset.wait(int(wait * 1e9))  # the guard, once set by a stop, stays set: no reset
+            # the guard, once set by a stop, stays set: no reset; a reader's condition stays
+            # triggered while it holds samples, so a timeout means there is nothing to take
+            self._pending = self._waitset.wait(int(wait * 1e9)) > 0
+        else:
+            self._pending = True
 
     def spin(self) -> None:
         """Run callbacks until :meth:`request_stop`."""

@@ -253,11 +253,18 @@ class GearRigLifecycleNode(LifecycleNodeMixin, GearRigNode):
 
 
 class RclpyPublisher:
-    """Publishes rosbags message values as their CDR bytes."""
+    """Publishes rosbags message values as their CDR bytes.
+
+    The bytes go to the rcl publisher's ``publish_raw`` directly: rclpy's ``Publisher.publish``
+    around it (its type checks and the handle's in-use guard) cost as much as the call itself,
+    eight times a tick. The guard is not needed: the rig publishes under its tick lock, and
+    :meth:`RclpyTransport.destroy_endpoints` runs only after the rig is closed.
+    """
 
     def __init__(self, publisher: RosPublisher, msgtype: str) -> None:
         self._publisher = publisher
         self._msgtype = msgtype
+        self._publish_raw = publisher.handle.publish_raw
 
     def publish(self, msg: Any) -> None:
         """Serialize (rosbags) and publish one message."""
@@ -265,7 +272,7 @@ class RclpyPublisher:
 
     def publish_cdr(self, data: bytes) -> None:
         """Publish one message already serialized as CDR."""
-        self._publisher.publish(data)
+        self._publish_raw(data)
 
 
 class RclpyTransport:
@@ -315,6 +322,7 @@ class RclpyTransport:
         self._executor.add_node(self._node)
         self._timers = TimerSchedule()
         self._stop = threading.Event()
+        self._context.on_shutdown(self._stop.set)  # a shutdown from elsewhere ends spin
         self._closed = False
         self._executor_error: BaseException | None = None
         self._publishers: list[RosPublisher] = []
@@ -427,7 +435,7 @@ class RclpyTransport:
         server = threading.Thread(target=self._serve, name="gear_rig-executor", daemon=True)
         server.start()
         try:
-            while not self._stop.is_set() and self._context.ok():
+            while not self._stop.is_set():
                 self._timers.run_due()
                 wait = self._timers.wait_time(0.1)
                 if wait > 0.0:
