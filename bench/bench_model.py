@@ -14,7 +14,9 @@ the slow NumPy reference of the same step (gear_rig_sim.model.reference) as the 
 runs of Table 1 and of config/realistic.yaml (loads or speeds apart, every second one cracked)
 in one call of ``advance_lanes`` against the same kernel calls of the single-run kernel one
 after another; the states are compared bit for bit, the throughput ratio is the median of
-alternating pairs.
+alternating pairs. Then the same for the Newmark steps alone (no output samples in either
+kernel), and the bound this sets: the single-run kernel's time with its samples over the lock
+step's steps alone (what the lock step would reach if its samples cost nothing).
 
 ``--baseline REV`` also compares the kernel with the one of git revision REV (the package
 layout of model/ since the architecture sweep): both trees are loaded in one process (the
@@ -39,6 +41,7 @@ import numpy as np
 from anchor import AnchorUnavailable, anchor_ns_per_step
 
 from gear_rig_sim.model import dynamics as dyn
+from gear_rig_sim.model import lockstep
 from gear_rig_sim.model.channels import N_CHANNELS
 from gear_rig_sim.model.lockstep import advance_lanes
 from gear_rig_sim.model.params import default_params
@@ -215,6 +218,56 @@ def lockstep_ratio(config: str | None, k: int, seconds: float, pairs: int) -> tu
         alone / steps, same
 
 
+def steps_alone_ratio(config: str | None, k: int, steps: int, pairs: int) -> tuple[float, float, float, float, bool]:
+    """The Newmark steps alone, without output samples, in both kernels: ``steps`` steps of
+    each of the ``k`` runs of :func:`batch_runs` by the single-run kernel's step loop
+    (``dynamics.newmark_steps``) one run after another, against the lock step's
+    (``lockstep._lane_steps``, its lanes set up as ``advance_lanes`` sets them). Returns (median
+    and best ratio of alternating pairs, ns per run-step of each (median), whether every state
+    came out bit-identical). The lock step's steps alone bound its throughput: with output
+    samples that cost it nothing, it could not beat the single-run kernel by more than the
+    single-run kernel's time with its samples over this."""
+    sims = batch_runs(config, k)
+    code, dt, lanes = sims[0]._code, sims[0]._constants[dyn.C_DT], lockstep.LANES
+    constants = np.array([sim._constants for sim in sims])
+    torques = np.array([sim._torque for sim in sims])
+
+    def single() -> list[np.ndarray]:
+        states = [sim._state.copy() for sim in sims]
+        for state, sim in zip(states, sims, strict=True):
+            dyn.newmark_steps(state, sim._constants.copy(), code, sim._torque, dt, steps, 1.0)
+        return states
+
+    def together() -> np.ndarray:
+        st, new = np.zeros(dyn.N_STATE * lanes), np.zeros(dyn.N_STATE * lanes)
+        lc = np.zeros(lockstep.N_LANE_ROWS * lanes)
+        for j, sim in enumerate(sims):
+            st[j::lanes] = sim._state
+            lockstep._set_lane_constants(lc, constants[j], j)
+            lockstep._set_lane_drive(lc, constants[j], j, torques[j], 1.0)
+        mid, ok, work = np.zeros(lockstep.N_MID_ROWS * lanes), np.zeros(lanes, dtype=np.bool_), np.zeros(dyn.N_STATE)
+        st = lockstep._lane_steps(st, new, mid, lc, constants.copy(), torques, np.ones(k), k, code, dt, steps, ok,
+                                  work)[2]
+        return np.array([st[j::lanes] for j in range(k)])
+
+    single(), together()  # compile or load
+    ratios, single_ns, lockstep_ns = [], [], []
+    for pair in range(pairs):
+        times = {}
+        for name in ("single", "together") if pair % 2 == 0 else ("together", "single"):
+            start = time.perf_counter()
+            if name == "single":
+                expected = single()
+            else:
+                got = together()
+            times[name] = time.perf_counter() - start
+        ratios.append(times["single"] / times["together"])
+        single_ns.append(times["single"] / (steps * k) * 1e9)
+        lockstep_ns.append(times["together"] / (steps * k) * 1e9)
+    same = all(np.array_equal(a, b) for a, b in zip(expected, got, strict=True))
+    return statistics.median(ratios), max(ratios), statistics.median(single_ns), statistics.median(lockstep_ns), same
+
+
 def reference_ns_per_step(model: str, steps: int) -> float:
     params = default_params()
     ref = ReferenceModel(params, model)
@@ -246,6 +299,10 @@ def main() -> None:
                   f"the single-run kernel's {single_ns:.1f}: throughput {median:.2f}x (median of 15 alternating "
                   f"pairs of 0.02 s calls; best {best:.2f}x; goal >= 2x); steps the single-run kernel took "
                   f"inside: {alone:.2%}; states bit-identical: {same}")
+            s_median, s_best, s_single, s_lockstep, s_same = steps_alone_ratio(config, k, 20000, 15)
+            print(f"  the steps alone (no output samples in either kernel): {s_lockstep:.1f} ns per run-step "
+                  f"against {s_single:.1f}: {s_median:.2f}x (best {s_best:.2f}x; states bit-identical: {s_same}); "
+                  f"bound with output samples free in lock step: {single_ns / s_lockstep:.2f}x")
     dt = default_params().integrator.dt
     print(f"dt = {dt:g} s, {args.repeats} x {args.seconds} s simulated per model, best repeat")
     print(f"{'model':<10} {'ns/step':>9} {'median':>8} {'real-time factor':>17} {'Newton it/step':>15} "

@@ -5,7 +5,12 @@ Usage: ``python bench/bench_rig_split.py --backend dds --set initial.state=stead
 --set output.sample_rate=50000 --duration 8`` (the arguments of ``gear-rig-sim run``; run it with
 ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and a ``ROS_DOMAIN_ID`` of its own).
 
-Prints, as shares of one core over ``Rig.run``'s wall time: the main thread's CPU,
+``--client rclpy`` (or ``dds``, first) starts a client node in a process of its own that watches
+the rig as ``bench_node.py``'s does (``~/signals``, ``/clock``, ``~/joint_states``,
+``/diagnostics``), in the rig's ``ROS_DOMAIN_ID``: the middleware's work for a subscriber counts.
+
+Prints, as shares of one core over the ticks from 2 s after the first to the last (start-up and
+discovery left out): the process's CPU and its other threads', the main thread's CPU,
 ``Simulator.advance`` (the kernel and the sensor chain: what ``kernel_cpu_share`` counts),
 ``Rig._publish_block`` and within it the messages' building (``MessageSchedule.messages``: the
 per-quantity topics, ``~/signals`` and ``/clock`` are packed as CDR there), the CDR of the
@@ -16,7 +21,9 @@ middleware's waits, ``/diagnostics``).
 
 from __future__ import annotations
 
+import os
 import runpy
+import subprocess
 import sys
 import threading
 import time
@@ -30,6 +37,9 @@ sys.path.insert(0, str(ROOT))
 from gear_rig_sim.messages import schedule
 from gear_rig_sim.model import simulator
 from gear_rig_sim.ros import rig
+
+#: s of ticks before the window opens (start-up and discovery left out, as bench_node.py does)
+WARM_UP = 2.0
 
 SPENT = dict.fromkeys(("advance", "publish", "tick", "messages", "serialize", "write", "diagnostics"), 0.0)
 
@@ -48,7 +58,23 @@ def timed(function: Callable[..., Any], key: str) -> Callable[..., Any]:
     return call
 
 
+def watch(kind: str, seconds: float) -> None:
+    """A client node of ``kind`` watching the rig for ``seconds`` s (the ``--watch`` process)."""
+    sys.path.insert(0, str(ROOT / "test"))
+    from rig_helpers import make_client
+
+    client = make_client(kind, int(os.environ.get("ROS_DOMAIN_ID") or 0))  # the rig's domain
+    time.sleep(seconds)
+    client.close()
+
+
 def main(argv: Sequence[str]) -> None:
+    argv = list(argv)
+    watcher = None
+    if argv[:1] == ["--client"]:
+        kind, argv = argv[1], argv[2:]
+        watcher = subprocess.Popen([sys.executable, __file__, "--watch", kind, "3600"])
+        time.sleep(1.0)  # the client node exists before the rig starts
     simulator.Simulator.advance = timed(simulator.Simulator.advance, "advance")  # type: ignore[method-assign]
     rig.Rig._publish_block = timed(rig.Rig._publish_block, "publish")  # type: ignore[method-assign]
     rig.Rig.tick = timed(rig.Rig.tick, "tick")  # type: ignore[method-assign]
@@ -63,28 +89,57 @@ def main(argv: Sequence[str]) -> None:
         timed(publish, "write")(self, outgoing)
 
     rig.Rig._publish = serialized_first  # type: ignore[method-assign]
+    timed_tick = rig.Rig.tick
+    window: dict[str, float] = {}
+
+    def windowed_tick(self: rig.Rig, final: bool = False) -> None:
+        """The tick, and the window's ends: from WARM_UP s after the first tick to the last."""
+        now = time.monotonic()
+        if "first" not in window:
+            window["first"] = now
+        elif "wall" not in window and now - window["first"] >= WARM_UP:
+            window.update(wall=now, cpu=time.thread_time(), process=time.process_time())
+            SPENT.update(dict.fromkeys(SPENT, 0.0))
+        timed_tick(self, final)
+        window.update(end_wall=time.monotonic(), end_cpu=time.thread_time(), end_process=time.process_time())
+
+    rig.Rig.tick = windowed_tick  # type: ignore[method-assign]
     run = rig.Rig.run
 
     def measured(self: rig.Rig, *args: Any, **kwargs: Any) -> Any:
-        wall, cpu = time.monotonic(), time.thread_time()
         try:
             return run(self, *args, **kwargs)
         finally:
-            wall, cpu = time.monotonic() - wall, time.thread_time() - cpu
-            share = {key: 100.0 * value / wall for key, value in SPENT.items()}
-            sys.stderr.write(
-                f"split over {wall:.2f} s, % of one core: main thread {100.0 * cpu / wall:.1f}, "
-                f"advance {share['advance']:.1f}, publish {share['publish']:.1f} (messages "
-                f"{share['messages']:.2f}, CDR {share['serialize']:.2f}, publish calls {share['write']:.2f}), "
-                f"rest of the ticks {share['tick'] - share['advance'] - share['publish']:.1f}, "
-                f"outside the ticks {100.0 * cpu / wall - share['tick']:.1f} "
-                f"(/diagnostics {share['diagnostics']:.2f})\n"
-            )
+            if "wall" not in window:
+                sys.stderr.write(f"no split: the run was shorter than the {WARM_UP:g} s warm-up\n")
+            else:
+                wall = window["end_wall"] - window["wall"]
+                cpu = window["end_cpu"] - window["cpu"]
+                process = window["end_process"] - window["process"]
+                share = {key: 100.0 * value / wall for key, value in SPENT.items()}
+                sys.stderr.write(
+                    f"split over {wall:.2f} s of ticks, % of one core: process {100.0 * process / wall:.1f} "
+                    f"(outside advance {100.0 * process / wall - share['advance']:.1f}; other threads "
+                    f"{100.0 * (process - cpu) / wall:.2f}), main thread {100.0 * cpu / wall:.1f}, "
+                    f"advance {share['advance']:.1f}, publish {share['publish']:.1f} (messages "
+                    f"{share['messages']:.2f}, CDR {share['serialize']:.2f}, publish calls {share['write']:.2f}), "
+                    f"rest of the ticks {share['tick'] - share['advance'] - share['publish']:.1f}, "
+                    f"outside the ticks {100.0 * cpu / wall - share['tick']:.1f} "
+                    f"(/diagnostics {share['diagnostics']:.2f})\n"
+                )
 
     rig.Rig.run = measured  # type: ignore[method-assign]
     sys.argv = ["gear-rig-sim", *argv]
-    runpy.run_module("gear_rig_sim.cli.run", run_name="__main__")
+    try:
+        runpy.run_module("gear_rig_sim.cli.run", run_name="__main__")
+    finally:
+        if watcher is not None:
+            watcher.terminate()
+            watcher.wait(30.0)
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    if sys.argv[1:2] == ["--watch"]:
+        watch(sys.argv[2], float(sys.argv[3]))
+    else:
+        main(sys.argv[1:])

@@ -38,7 +38,7 @@ import os
 import tempfile
 import threading
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from typing import Any
 
 import rclpy
@@ -322,7 +322,11 @@ class RclpyTransport:
         self._executor.add_node(self._node)
         self._timers = TimerSchedule()
         self._stop = threading.Event()
-        self._context.on_shutdown(self._stop.set)  # a shutdown from elsewhere ends spin
+        # spin's wait between timers: an acquire with a timeout of a lock held until a stop
+        # releases it (half the CPU of an Event's wait, once a tick)
+        self._wake = threading.Lock()
+        self._wake.acquire()
+        self._context.on_shutdown(self._end_spin)  # a shutdown from elsewhere ends spin
         self._closed = False
         self._executor_error: BaseException | None = None
         self._publishers: list[RosPublisher] = []
@@ -439,7 +443,7 @@ class RclpyTransport:
                 self._timers.run_due()
                 wait = self._timers.wait_time(0.1)
                 if wait > 0.0:
-                    self._stop.wait(wait)
+                    self._wake.acquire(timeout=wait)  # True once a stop released it
         finally:
             self._stop.set()
             self._executor.wake()
@@ -449,8 +453,15 @@ class RclpyTransport:
 
     def request_stop(self) -> None:
         """Make :meth:`spin` return (safe from signal handlers and other threads)."""
-        self._stop.set()
+        self._end_spin()
         self._executor.wake()
+
+    def _end_spin(self) -> None:
+        """End :meth:`spin`'s loop: the stop set, its wait woken (the executor thread watches
+        the context itself)."""
+        self._stop.set()
+        with suppress(RuntimeError):  # released by an earlier stop
+            self._wake.release()
 
     def shutdown(self) -> None:
         """Wait (at most :data:`FLUSH_TIMEOUT` s) until reliable readers have acknowledged what
