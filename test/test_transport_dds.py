@@ -234,20 +234,21 @@ def test_samples_that_arrive_during_a_callback_are_taken_after_it(
     rig, client = pair
     spec = TOPICS["torque_cmd"]
     publisher = client.create_publisher(TopicSpec("/gear_rig/torque_cmd", spec.msgtype, spec.qos, "", ""))
-    commands: list[float] = []
-    rig.create_subscription(spec, lambda msg: (commands.append(msg.data), rig.request_stop()))
-    sent: list[float] = []
+    sent: list[float] = []  # the commands written, one a tick (those before discovery matched are lost)
+    taken: list[tuple[float, int]] = []  # each command taken, and how many had been written then
+    rig.create_subscription(spec, lambda msg: (taken.append((msg.data, len(sent))), rig.request_stop()))
 
     def busy_tick() -> None:  # a long tick: the command is written while no wait is in progress
-        publisher.publish(m.float64_msg(25.0))
-        sent.append(rig.now())
+        sent.append(20.0 + len(sent))
+        publisher.publish(m.float64_msg(sent[-1]))
         time.sleep(0.05)
 
     rig.create_timer(0.1, busy_tick)
     rig.create_timer(DEADLINE, rig.request_stop)
     rig.spin()
-    assert commands and commands[0] == 25.0
-    assert rig.now() - sent[-1] < 1.0  # taken within the tick that followed, not at the deadline
+    assert taken, "no command reached the rig"
+    value, written = taken[0]
+    assert value == sent[written - 1]  # the tick's own command, taken before the next tick wrote one
 
 
 @pytest.mark.integration

@@ -288,6 +288,36 @@ def test_a_shutdown_of_the_nodes_context_ends_spin() -> None:
         transport.shutdown()
 
 
+EMBEDDED = """
+import os, signal, threading, time
+import rclpy
+from gear_rig_sim.ros.transport.rclpy_backend import RclpyTransport
+signal.signal(signal.SIGINT, lambda signum, frame: None)  # the program's own: no KeyboardInterrupt
+rclpy.init()  # and its own rclpy, whose SIGINT handler shuts every context down before calling that one
+transport = RclpyTransport("embedded_probe")
+transport.create_timer(60.0, transport.request_stop)
+threading.Timer(1.0, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+start = time.monotonic()
+transport.spin()
+print(f"spin returned after {time.monotonic() - start:.2f} s")
+transport.shutdown()
+"""
+
+
+@pytest.mark.integration
+def test_rclpys_own_sigint_handler_ends_spin(tmp_path: Path) -> None:
+    """In a program that runs rclpy's own signal handler (``rclpy.init()`` with its defaults), a
+    SIGINT shuts the transport's context down at the rcl level, without the context's Python
+    callbacks: spin() ends all the same, once the executor thread sees the context gone."""
+    result = subprocess.run(
+        [sys.executable, "-c", EMBEDDED], cwd=ROOT, env=rig_env(unique_domain()), capture_output=True, text=True,
+        timeout=60,
+    )
+    assert result.returncode == 0, result.stderr
+    seconds = float(re.search(r"spin returned after ([\d.]+) s", result.stdout).group(1))  # type: ignore[union-attr]
+    assert seconds < 10.0  # the executor's wait (EXECUTOR_WAIT, 1 s) and the start, not the 60 s timer
+
+
 @pytest.mark.linter
 def test_rclpy_side_type_checks_against_rclpy_sources(tmp_path: Path) -> None:
     """mypy (a test dependency: no skipping) reads rclpy's own typed sources (py.typed)."""

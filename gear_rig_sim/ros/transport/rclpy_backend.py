@@ -326,7 +326,7 @@ class RclpyTransport:
         # releases it (half the CPU of an Event's wait, once a tick)
         self._wake = threading.Lock()
         self._wake.acquire()
-        self._context.on_shutdown(self._end_spin)  # a shutdown from elsewhere ends spin
+        self._context.on_shutdown(self._end_spin)  # a shutdown from elsewhere ends spin (and see _serve)
         self._closed = False
         self._executor_error: BaseException | None = None
         self._publishers: list[RosPublisher] = []
@@ -431,7 +431,8 @@ class RclpyTransport:
             pass
         except BaseException as exc:  # noqa: BLE001 - handed to the spinning thread, which raises it
             self._executor_error = exc
-            self.request_stop()
+        finally:  # a stop, an error, or the context shut down (even by rcl alone, without its callbacks)
+            self._end_spin()
 
     def spin(self) -> None:
         """Run the timers here and the node's callbacks on an executor thread, until
