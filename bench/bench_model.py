@@ -34,6 +34,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -197,25 +198,33 @@ def lockstep_ratio(config: str | None, k: int, seconds: float, pairs: int) -> tu
         return states, alone
 
     dyn_empty = np.empty(0)
-    single(), together()  # compile or load
-    ratios, single_ns, lockstep_ns = [], [], []
     steps = samples * decimation * k
+    median, best, single_ns, lockstep_ns, expected, (got, alone) = alternating(single, together, pairs, steps)
+    same = all(np.array_equal(a, b) for a, b in zip(expected, got, strict=True))
+    return median, best, single_ns, lockstep_ns, alone / steps, same
+
+
+def alternating(single: Callable[[], Any], together: Callable[[], Any], pairs: int,
+                steps: int) -> tuple[float, float, float, float, Any, Any]:
+    """``single()`` against ``together()``, each first in turn, ``pairs`` times after a call of
+    each (compile or load). Returns (median and best ratio of the single time over the together
+    time, pair by pair, the median ns per run-step of each over ``steps`` run-steps a call, the
+    last result of each)."""
+    single(), together()
+    ratios, single_ns, together_ns = [], [], []
+    results: dict[str, Any] = {}
     for pair in range(pairs):
         times = {}
-        for name in ("single", "together") if pair % 2 == 0 else ("together", "single"):
+        for name, call in ((("single", single), ("together", together)) if pair % 2 == 0
+                           else (("together", together), ("single", single))):
             start = time.perf_counter()
-            result = single() if name == "single" else together()
+            results[name] = call()
             times[name] = time.perf_counter() - start
-            if name == "single":
-                expected = result
-            else:
-                got, alone = result
         ratios.append(times["single"] / times["together"])
         single_ns.append(times["single"] / steps * 1e9)
-        lockstep_ns.append(times["together"] / steps * 1e9)
-    same = all(np.array_equal(a, b) for a, b in zip(expected, got, strict=True))
-    return statistics.median(ratios), max(ratios), statistics.median(single_ns), statistics.median(lockstep_ns), \
-        alone / steps, same
+        together_ns.append(times["together"] / steps * 1e9)
+    return (statistics.median(ratios), max(ratios), statistics.median(single_ns), statistics.median(together_ns),
+            results["single"], results["together"])
 
 
 def steps_alone_ratio(config: str | None, k: int, steps: int, pairs: int) -> tuple[float, float, float, float, bool]:
@@ -250,22 +259,9 @@ def steps_alone_ratio(config: str | None, k: int, steps: int, pairs: int) -> tup
                                   work)[2]
         return np.array([st[j::lanes] for j in range(k)])
 
-    single(), together()  # compile or load
-    ratios, single_ns, lockstep_ns = [], [], []
-    for pair in range(pairs):
-        times = {}
-        for name in ("single", "together") if pair % 2 == 0 else ("together", "single"):
-            start = time.perf_counter()
-            if name == "single":
-                expected = single()
-            else:
-                got = together()
-            times[name] = time.perf_counter() - start
-        ratios.append(times["single"] / times["together"])
-        single_ns.append(times["single"] / (steps * k) * 1e9)
-        lockstep_ns.append(times["together"] / (steps * k) * 1e9)
+    median, best, single_ns, lockstep_ns, expected, got = alternating(single, together, pairs, steps * k)
     same = all(np.array_equal(a, b) for a, b in zip(expected, got, strict=True))
-    return statistics.median(ratios), max(ratios), statistics.median(single_ns), statistics.median(lockstep_ns), same
+    return median, best, single_ns, lockstep_ns, same
 
 
 def reference_ns_per_step(model: str, steps: int) -> float:

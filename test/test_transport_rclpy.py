@@ -265,8 +265,8 @@ def test_a_stop_wakes_the_executor_thread_at_once(monkeypatch: pytest.MonkeyPatc
 
 @pytest.mark.integration
 def test_a_shutdown_of_the_nodes_context_ends_spin() -> None:
-    """spin() watches no context in its loop: a shutdown of the node's context from elsewhere
-    (``rclpy.shutdown(context=...)``) ends it all the same, through the context's callback."""
+    """spin()'s loop watches no context: a shutdown of the node's context from elsewhere
+    (``rclpy.shutdown(context=...)``) ends it all the same, when the executor thread ends."""
     import threading
 
     import rclpy

@@ -262,7 +262,6 @@ class RclpyPublisher:
     """
 
     def __init__(self, publisher: RosPublisher, msgtype: str) -> None:
-        self._publisher = publisher
         self._msgtype = msgtype
         self._publish_raw = publisher.handle.publish_raw
 
@@ -326,7 +325,6 @@ class RclpyTransport:
         # releases it (half the CPU of an Event's wait, once a tick)
         self._wake = threading.Lock()
         self._wake.acquire()
-        self._context.on_shutdown(self._end_spin)  # a shutdown from elsewhere ends spin (and see _serve)
         self._closed = False
         self._executor_error: BaseException | None = None
         self._publishers: list[RosPublisher] = []
@@ -431,7 +429,7 @@ class RclpyTransport:
             pass
         except BaseException as exc:  # noqa: BLE001 - handed to the spinning thread, which raises it
             self._executor_error = exc
-        finally:  # a stop, an error, or the context shut down (even by rcl alone, without its callbacks)
+        finally:  # a stop, an error, or the context shut down (by rclpy, or by rcl alone): spin ends too
             self._end_spin()
 
     def spin(self) -> None:
