@@ -149,6 +149,32 @@ def test_run_validates_before_starting(cli: Callable[..., Done]) -> None:
     assert done.returncode == 2 and "--lifecycle: a managed node needs the rclpy backend" in done.stderr
 
 
+def test_a_ctrl_c_as_soon_as_the_served_viewer_says_until_ctrl_c_ends_its_wait(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The wait after a run with a served viewer has its handlers before it prints the line
+    that invites the Ctrl-C: a SIGINT the moment that line is written ends the wait (status 0
+    follows), it is not a KeyboardInterrupt (``interrupted``, 130)."""
+    from types import SimpleNamespace
+
+    from gear_rig_sim.cli import simulate
+
+    class SignalOnWrite:
+        def write(self, text: str) -> int:
+            if "until Ctrl-C" in text:
+                signal.raise_signal(signal.SIGINT)  # the user's Ctrl-C, as soon as the line is out
+            return len(text)
+
+        def flush(self) -> None:
+            pass
+
+    monkeypatch.setattr(sys, "stderr", SignalOnWrite())
+    before = signal.getsignal(signal.SIGINT)
+    try:
+        simulate._keep_serving(SimpleNamespace(page_url="http://127.0.0.1:9/"))  # type: ignore[arg-type]
+    except KeyboardInterrupt:
+        pytest.fail("the SIGINT came before the wait's handlers: a KeyboardInterrupt")
+    assert signal.getsignal(signal.SIGINT) is before  # restored
+
+
 # -- through a real process ------------------------------------------------------------------
 
 HEAVY = ("numba", "rerun", "cyclonedds", "rosbags", "rclpy", "matplotlib", "dask", "distributed", "mcap")

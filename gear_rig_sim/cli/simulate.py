@@ -128,9 +128,9 @@ def _keep_serving(viewer: RerunSink | None) -> None:
     from gear_rig_sim.interrupts import StopRequest, stop_on_signals
 
     stop = StopRequest()
-    print(f"gear-rig-sim: the run is done; the web viewer stays at {viewer.page_url} until Ctrl-C", file=sys.stderr,
-          flush=True)
-    with stop_on_signals(stop.set):
+    with stop_on_signals(stop.set):  # before the line that invites the Ctrl-C, which then cannot miss them
+        print(f"gear-rig-sim: the run is done; the web viewer stays at {viewer.page_url} until Ctrl-C",
+              file=sys.stderr, flush=True)
         while not stop.is_set():
             time.sleep(0.1)
 
