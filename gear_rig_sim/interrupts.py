@@ -67,9 +67,45 @@ def stop_on_signals(on_signal: Callable[[], None]) -> Iterator[None]:
             signal.signal(sig, old)
 
 
+_interrupted = threading.Event()
+
+
 def interrupt() -> NoReturn:
-    """Raise :class:`KeyboardInterrupt` (a signal handler that makes SIGTERM act as Ctrl-C)."""
+    """Raise :class:`KeyboardInterrupt` (a signal handler that makes SIGTERM act as Ctrl-C),
+    noted for :func:`interrupted`."""
+    _interrupted.set()
     raise KeyboardInterrupt
 
 
-__all__ = ["STOP_SIGNALS", "StopRequest", "Stoppable", "interrupt", "stop_on_signals"]
+def interrupted() -> bool:
+    """Whether :func:`interrupt` has raised since :func:`interrupting_sigint` began.
+
+    The exception it raises need not arrive as itself: an extension module whose import it
+    interrupts (numpy's core, whose start-up imports ``datetime``) turns it into an
+    :class:`ImportError`, which the command line then reports as the interruption it was."""
+    return _interrupted.is_set()
+
+
+@contextmanager
+def interrupting_sigint() -> Iterator[None]:
+    """SIGINT raises :class:`KeyboardInterrupt`, as Python's own handler does, through
+    :func:`interrupt` (main thread only; restored afterwards). The command line's handler
+    until a command installs its own."""
+    _interrupted.clear()
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum: int, frame: FrameType | None) -> None:
+        interrupt()
+
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+__all__ = [
+    "STOP_SIGNALS", "StopRequest", "Stoppable", "interrupt", "interrupted", "interrupting_sigint", "stop_on_signals",
+]

@@ -104,6 +104,20 @@ def wait_until(condition: Callable[[], bool], timeout: float, proc: subprocess.P
     return condition()
 
 
+def catches(pid: int, *signums: int) -> bool:
+    """Whether process ``pid`` has a handler installed for each of ``signums`` (``SigCgt`` in
+    ``/proc``); False once the process is gone."""
+    try:
+        text = Path(f"/proc/{pid}/status").read_text()
+    except (FileNotFoundError, ProcessLookupError):
+        return False
+    for line in text.splitlines():
+        if line.startswith("SigCgt:"):
+            caught = int(line.split()[1], 16)
+            return all(caught & (1 << (signum - 1)) for signum in signums)
+    return False
+
+
 @dataclass
 class Received:
     """What the client got: (client wall time, message) per topic."""

@@ -175,6 +175,41 @@ def test_a_ctrl_c_as_soon_as_the_served_viewer_says_until_ctrl_c_ends_its_wait(m
     assert signal.getsignal(signal.SIGINT) is before  # restored
 
 
+def _loads_an_extension(interrupt: bool) -> Callable[[object], int]:
+    """A command whose start loads an extension module that turns whatever interrupts its
+    initialisation into an ImportError, as numpy's core does; ``interrupt``: a Ctrl-C then."""
+
+    def command(args: object) -> int:
+        try:
+            if interrupt:
+                signal.raise_signal(signal.SIGINT)
+        except KeyboardInterrupt as exc:
+            raise ImportError('PyCapsule_Import could not import module "datetime"') from exc
+        raise ImportError("a real failure")
+
+    return command
+
+
+def test_a_ctrl_c_that_an_import_turned_into_an_error_is_the_interruption(
+    cli: Callable[..., Done], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from gear_rig_sim.cli import simulate
+
+    monkeypatch.setattr(simulate, "simulate", _loads_an_extension(interrupt=True))
+    done = cli("simulate", "--duration", "0.01", "--out", "x.csv")
+    assert (done.returncode, done.stderr) == (130, "gear-rig-sim: interrupted\n")
+
+
+def test_an_import_error_without_a_ctrl_c_is_not_hidden(
+    cli: Callable[..., Done], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from gear_rig_sim.cli import simulate
+
+    monkeypatch.setattr(simulate, "simulate", _loads_an_extension(interrupt=False))
+    with pytest.raises(ImportError, match="a real failure"):
+        cli("simulate", "--duration", "0.01", "--out", "x.csv")
+
+
 # -- through a real process ------------------------------------------------------------------
 
 HEAVY = ("numba", "rerun", "cyclonedds", "rosbags", "rclpy", "matplotlib", "dask", "distributed", "mcap")
@@ -220,7 +255,7 @@ def _signalled_simulate(out: Path, duration: str, signum: int, ready: Callable[[
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
     try:
-        end = time.monotonic() + 60.0
+        end = time.monotonic() + 180.0
         while not ready():
             assert proc.poll() is None and time.monotonic() < end, proc.stderr.read() if proc.stderr else ""
             time.sleep(0.02)
@@ -265,16 +300,30 @@ def test_a_signal_during_a_tabular_run_leaves_no_file(tmp_path: Path, suffix: st
     assert list(tmp_path.iterdir()) == []
 
 
+def _maps(pid: int, name: str) -> bool:
+    """Whether process ``pid`` has a file whose path contains ``name`` mapped."""
+    try:
+        return name in Path(f"/proc/{pid}/maps").read_text()
+    except (FileNotFoundError, ProcessLookupError):
+        return False
+
+
 @pytest.mark.integration
-@pytest.mark.parametrize("delay", [0.2, 0.4])
+@pytest.mark.parametrize("delay", [0.0, 0.2])
 def test_ctrl_c_while_the_command_starts_is_one_line(tmp_path: Path, delay: float) -> None:
-    """SIGINT while the command line and the model load (before any handler of the command):
-    ``interrupted`` and 130, no KeyboardInterrupt traceback."""
+    """SIGINT while the model loads (before any handler of the command): ``interrupted`` and
+    130, no KeyboardInterrupt traceback. The signal goes ``delay`` s after numpy's core is
+    mapped, which the command's modules load first; a fixed delay from the process's start
+    could land, on a busy host, while the interpreter itself starts, before any code of the
+    program runs."""
     proc = subprocess.Popen(
         [sys.executable, "-m", "gear_rig_sim.cli", "simulate", "--duration", "30", "--quiet",
          "--out", str(tmp_path / "x.csv")],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
+    end = time.monotonic() + 60.0
+    while not _maps(proc.pid, "_multiarray_umath") and proc.poll() is None and time.monotonic() < end:
+        time.sleep(0.005)
     time.sleep(delay)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)

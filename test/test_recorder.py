@@ -147,15 +147,26 @@ def test_an_idle_chunk_reaches_the_disk_after_the_wall_time_bound(tmp_path: Path
     with Recorder(path, chunks=ChunkPolicy(wall_s=0.2)) as rec:
         ch = rec.add_channel("/gear_rig/pressure_angle", "std_msgs/msg/Float64")
         rec.write(ch, float64_msg(1.0), 0)
-        time.sleep(0.6)  # no more messages: the writer closes the chunk on its own
-        with path.open("rb") as f:
-            records = []
-            try:
-                for record in StreamReader(f).records:
-                    records.append(type(record).__name__)
-            except Exception:  # noqa: BLE001 - the file is still open: no footer yet
-                pass
+        # no more messages: the writer closes the chunk on its own, 0.2 s on (a deadline of 10 s
+        # here, for a busy host's writer thread)
+        end = time.monotonic() + 10.0
+        records = _records(path)
+        while "Message" not in records and time.monotonic() < end:
+            time.sleep(0.05)
+            records = _records(path)
         assert "Message" in records
+
+
+def _records(path: Path) -> list[str]:
+    """The record types readable so far from an MCAP file still being written."""
+    records: list[str] = []
+    with path.open("rb") as f:
+        try:
+            for record in StreamReader(f).records:
+                records.append(type(record).__name__)
+        except Exception:  # noqa: BLE001 - the file is still open: no footer yet
+            pass
+    return records
 
 
 def test_recorder_lifecycle_errors(tmp_path: Path) -> None:
@@ -281,7 +292,7 @@ def _start_recording(path: Path) -> subprocess.Popen[str]:
     )
 
 
-def _wait_for_chunks(proc: subprocess.Popen[str], path: Path, size: int, timeout: float = 30.0) -> None:
+def _wait_for_chunks(proc: subprocess.Popen[str], path: Path, size: int, timeout: float = 120.0) -> None:
     """Wait until the file holds ``size`` bytes (some chunks are on disk)."""
     end = time.monotonic() + timeout
     while time.monotonic() < end:

@@ -158,7 +158,10 @@ _SWEEP_SCRIPT = textwrap.dedent(
 
 
 def _long_scenario(tmp_path: Path, runs: int = 5) -> Path:
-    body = "name: slow\nduration: 0.3\nset: {output.sample_rate: 5000.0}\nruns:\n"
+    """``runs`` runs of 0.3 s at a 50 ns step, each about half a second of compute, so the runs
+    after the first are still going when a test acts on the first one's being done (at the
+    default step they all finish within 0.2 s of it)."""
+    body = "name: slow\nduration: 0.3\nset: {output.sample_rate: 5000.0, integrator.dt: 5.0e-8}\nruns:\n"
     body += "".join(f"  - {{name: r{i}, set: {{load.drive_torque: {20 + i}.0}}}}\n" for i in range(runs))
     return _scenario(tmp_path, body)
 

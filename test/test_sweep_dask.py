@@ -160,7 +160,8 @@ _CLIENT_SCRIPT = textwrap.dedent(
 
 @pytest.mark.integration
 def test_a_second_client_resumes_after_the_first_died(tmp_path: Path, cluster: Any) -> None:
-    body = "name: resume\nduration: 1.0\nset: {output.sample_rate: 5000.0}\nruns:\n"
+    # about 0.8 s of compute a run (a 0.2 µs step), so the rest are still going when the first is done
+    body = "name: resume\nduration: 1.0\nset: {output.sample_rate: 5000.0, integrator.dt: 2.0e-7}\nruns:\n"
     body += "".join(f"  - {{name: r{i}, set: {{load.drive_torque: {20 + i}.0}}}}\n" for i in range(6))
     scenario = _scenario(tmp_path, body)
     script = tmp_path / "client.py"

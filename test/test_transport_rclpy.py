@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from rig_helpers import HAVE_RCLPY, ROOT, RclpyClient, rig_env, start_rig, stop_rig, unique_domain, wait_until
+from rig_helpers import HAVE_RCLPY, ROOT, RclpyClient, catches, rig_env, start_rig, stop_rig, unique_domain, wait_until
 
 from gear_rig_sim.model.channels import INDEX
 
@@ -175,14 +175,6 @@ def test_ros_args_errors_are_one_line(backend: str, ros_args: list[str], message
     assert result.stdout == ""
 
 
-def _catches(pid: int, signum: int) -> bool:
-    """Whether process ``pid`` has a handler for ``signum`` installed."""
-    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith("SigCgt:"):
-            return bool(int(line.split()[1], 16) & (1 << (signum - 1)))
-    return False
-
-
 #: The rig's status line: ``[INFO] [...] [gear_rig]: t = 1.003 s, real-time factor ...``.
 STATUS = re.compile(r"\]: t = (\d+\.\d+) s, real-time factor")
 #: The rig's last line: the simulated time it stopped at and the samples it published.
@@ -205,11 +197,12 @@ def test_signals_stop_cleanly(tmp_path: Path, backend: str, when: str, signum: i
         command=[sys.executable, "-m", "gear_rig_sim.cli", "run"],
     )
     if when == "start-up":
-        # the moment the command has installed its handlers (SigCgt in /proc; SIGTERM's, since
-        # the interpreter catches SIGINT from its own start, before any code of ours runs, and a
-        # SIGINT then kills any Python program): the middleware and the kernel are still loading
+        # the moment the command has installed its handlers (SigCgt in /proc; SIGTERM's and
+        # SIGHUP's, the last it installs, since the interpreter catches SIGINT from its own
+        # start, before any code of ours runs, and a SIGINT then kills any Python program): the
+        # middleware and the kernel are still loading
         deadline = time.monotonic() + DEADLINE
-        while not _catches(proc.pid, signal.SIGTERM) and time.monotonic() < deadline:
+        while not catches(proc.pid, signal.SIGTERM, signal.SIGHUP) and time.monotonic() < deadline:
             time.sleep(0.005)
     else:
         # running: it has logged its first status line (its first /diagnostics, a second in),

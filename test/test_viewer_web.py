@@ -162,7 +162,7 @@ def open_page(pw: Any, url: str) -> tuple[Any, Any]:
     browser = pw.chromium.launch(executable_path=CHROMIUM, args=[
         "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--ignore-gpu-blocklist"])
     page = browser.new_page(viewport={"width": 1400, "height": 900})
-    page.goto(url)
+    page.goto(url, timeout=1000 * DEADLINE)
     return browser, page
 
 
@@ -216,11 +216,11 @@ def served(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
             end = time.monotonic() + DEADLINE
             while time.monotonic() < end:  # until the recording is on screen (the welcome page first)
                 time.sleep(3.0)
-                shot = page.screenshot()
+                shot = page.screenshot(timeout=1000 * DEADLINE)
                 share = dark_share(shot)
                 if share > DARK_SHARE:
                     time.sleep(3.0)
-                    shot = page.screenshot()
+                    shot = page.screenshot(timeout=1000 * DEADLINE)
                     break
             title = page.title()
             browser.close()

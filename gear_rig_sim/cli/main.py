@@ -15,6 +15,7 @@ if TYPE_CHECKING:
     from collections.abc import Sequence
 
 from gear_rig_sim.cli import PROG
+from gear_rig_sim.interrupts import interrupted, interrupting_sigint
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -41,20 +42,29 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``gear-rig-sim`` console script; a Ctrl-C before the command has
     its own handlers (while the modules load, the standard library's among them) is one line
-    and exit status 130."""
-    try:
-        from gear_rig_sim.cli.options import dispatch, split_ros_args
+    and exit status 130, whichever error it caused where it landed."""
+    with interrupting_sigint():
+        try:
+            from gear_rig_sim.cli.options import dispatch, split_ros_args
 
-        own, ros_args = split_ros_args(sys.argv[1:] if argv is None else argv)
-        parser = build_parser()
-        args = parser.parse_args(own)
-        if ros_args and args.command != "run":
-            parser.error(f"--ros-args belong to 'run' only, not to '{args.command}'")
-        args.ros_args = ros_args
-    except KeyboardInterrupt:
-        print(f"{PROG}: interrupted", file=sys.stderr)
-        return 130
-    return dispatch(args)
+            own, ros_args = split_ros_args(sys.argv[1:] if argv is None else argv)
+            parser = build_parser()
+            args = parser.parse_args(own)
+            if ros_args and args.command != "run":
+                parser.error(f"--ros-args belong to 'run' only, not to '{args.command}'")
+            args.ros_args = ros_args
+        except Exception:
+            if not interrupted():
+                raise
+            return _interrupted()
+        except KeyboardInterrupt:
+            return _interrupted()
+        return dispatch(args)
+
+
+def _interrupted() -> int:
+    print(f"{PROG}: interrupted", file=sys.stderr)
+    return 130
 
 
 __all__ = ["build_parser", "main"]

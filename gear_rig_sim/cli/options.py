@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, NoReturn
 
 from gear_rig_sim.cli import PROG
 from gear_rig_sim.errors import ConfigError, GearRigError, SimulationError
+from gear_rig_sim.interrupts import interrupted
 
 if TYPE_CHECKING:  # the parsers are built without numpy: --help and a Ctrl-C at start stay instant
     from gear_rig_sim.model.params import Parameters
@@ -317,6 +318,11 @@ def dispatch(args: argparse.Namespace) -> int:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+    except Exception:
+        if not interrupted():  # an error a Ctrl-C caused where it landed (gear_rig_sim.interrupts)
+            raise
         print(f"{PROG}: interrupted", file=sys.stderr)
         return 130
 
