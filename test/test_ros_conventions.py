@@ -13,6 +13,7 @@ import pytest
 from rig_helpers import SpunNode, start_rig, stop_rig, unique_domain, wait_until
 
 from gear_rig_sim.messages import interface as m
+from gear_rig_sim.model.params import default_params
 from gear_rig_sim.ros.transport.base import rclpy_available
 
 pytestmark = [
@@ -32,13 +33,20 @@ class Client(SpunNode):
         self.start()
 
     def subscribe(self, topic: str, msgtype: str, qos: Any, received: list[Any], stamp: bool = False) -> Any:
+        """Append each message to ``received``; with ``stamp``, as (the node's clock when it took
+        the message, ns; the publisher's DDS source timestamp, ns; the message)."""
         from gear_rig_sim.ros.transport.rclpy_backend import message_class
 
         def receive(msg: Any) -> None:
             with self.lock:
-                received.append((self.node.get_clock().now().nanoseconds, msg) if stamp else msg)
+                received.append(msg)
 
-        return self.node.create_subscription(message_class(msgtype), topic, receive, qos)
+        # two parameters: rclpy then passes the message info (source and reception timestamps)
+        def receive_stamped(msg: Any, info: dict[str, int]) -> None:
+            with self.lock:
+                received.append((self.node.get_clock().now().nanoseconds, int(info["source_timestamp"]), msg))
+
+        return self.node.create_subscription(message_class(msgtype), topic, receive_stamped if stamp else receive, qos)
 
 
 @pytest.fixture
@@ -175,24 +183,46 @@ def test_debug_lines_at_log_level_debug_and_info_lines_on_rosout(
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
-def test_the_clock_is_never_behind_the_data_a_sim_time_node_receives(tmp_path: Path, backend: str) -> None:
+def test_each_ticks_clock_goes_out_before_its_data_and_a_sim_time_node_keeps_to_it(
+    tmp_path: Path, backend: str
+) -> None:
+    """Each tick's ``/clock`` (the time of its newest sample) is published before the tick's
+    data, judged on the rig's own publication times (the DDS source timestamps a reader gets
+    with each message). The order a node takes two topics in is not the rig's to give: DDS
+    orders each topic only, and a busy reader can take a block before its ``/clock``
+    (docs/ros_interface.md). A real ``use_sim_time`` node's clock is the rig's: it never goes
+    back, it is simulation time, and it ends at the last ``/clock``."""
     from rclpy.qos import QoSProfile
 
     proc, log = _rig(tmp_path, backend, duration=3.0)
     node = Client(unique_domain(), use_sim_time=True)
     try:
+        clocks: list[Any] = []
         blocks: list[Any] = []
+        node.subscribe("/clock", "rosgraph_msgs/msg/Clock", QoSProfile(depth=1000), clocks, stamp=True)
         node.subscribe(TOPIC, "std_msgs/msg/Float64MultiArray", QoSProfile(depth=1000), blocks, stamp=True)
         assert proc.wait(120) == 0, log.read_text()
         time.sleep(1.0)
         with node.lock:
-            pairs = [(now, msg.data[msg.layout.dim[1].size - 1]) for now, msg in blocks]
-        assert len(pairs) > 20
-        behind = [(now * 1e-9, newest) for now, newest in pairs if now * 1e-9 < newest - 1e-9]
-        assert behind == [], behind[:5]
+            sent = sorted((source, m.time_to_seconds(msg.clock)) for _, source, msg in clocks)
+            taken = [(now, source, msg.data[msg.layout.dim[1].size - 1]) for now, source, msg in blocks]
+            final = node.node.get_clock().now().nanoseconds
     finally:
         node.close()
-
+    assert len(taken) > 20 and len(sent) > 20
+    tick = 1.0 / default_params().rig.tick_rate  # s
+    checked = 0
+    for _, source, newest in taken:
+        # the tick's own /clock: the first at or after its newest sample (a reader may miss one)
+        own = [(s, value) for s, value in sent if newest - 1e-9 <= value < newest + tick / 2]
+        if own:
+            checked += 1
+            assert own[0][0] <= source, (own[0], source, newest)
+    assert checked > 20
+    nows = [now for now, _, _ in taken]
+    assert nows == sorted(nows)  # the node's clock never went back
+    assert 0 <= nows[0] and nows[-1] * 1e-9 <= sent[-1][1] + 1e-9  # the rig's simulation time, not the wall's
+    assert final * 1e-9 == pytest.approx(sent[-1][1], abs=1e-9)
 
 
 def test_a_user_cyclone_configuration_selecting_the_loopback_is_merged_not_refused(
