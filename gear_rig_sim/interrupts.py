@@ -78,7 +78,7 @@ def interrupt() -> NoReturn:
 
 
 def interrupted() -> bool:
-    """Whether :func:`interrupt` has raised since :func:`interrupting_sigint` began.
+    """Whether :func:`interrupt` has raised within :func:`interrupting_sigint`.
 
     The exception it raises need not arrive as itself: an extension module whose import it
     interrupts (numpy's core, whose start-up imports ``datetime``) turns it into an
@@ -91,19 +91,18 @@ def interrupting_sigint() -> Iterator[None]:
     """SIGINT raises :class:`KeyboardInterrupt`, as Python's own handler does, through
     :func:`interrupt` (main thread only; restored afterwards). The command line's handler
     until a command installs its own."""
-    _interrupted.clear()
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
     def handler(signum: int, frame: FrameType | None) -> None:
         interrupt()
 
-    previous = signal.signal(signal.SIGINT, handler)
+    _interrupted.clear()
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, handler) if main else None
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        if main:
+            signal.signal(signal.SIGINT, previous)
+        _interrupted.clear()  # the next command line in this process starts afresh
 
 
 __all__ = [

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 from cli_helpers import Done
 
+from gear_rig_sim.interrupts import interrupted
 from gear_rig_sim.model.channels import CHANNELS
 from gear_rig_sim.model.params import default_params
 from gear_rig_sim.model.simulator import Simulator
@@ -190,24 +191,41 @@ def _loads_an_extension(interrupt: bool) -> Callable[[object], int]:
     return command
 
 
+#: The two command lines: the entry point, the module whose handler the command is, its name there, the arguments.
+ENTRY_POINTS = {
+    "gear-rig-sim": ("gear_rig_sim.cli.main:main", "simulate", "simulate",
+                     ["simulate", "--duration", "0.01", "--out", "x.csv"]),
+    "gear_rig_node": ("gear_rig_sim.cli.run:node_main", "run", "run_command", ["--duration", "0.01"]),
+}
+
+
+def _entry(name: str, monkeypatch: pytest.MonkeyPatch, interrupt: bool) -> Callable[[], int]:
+    """``name``'s entry point, its command replaced by :func:`_loads_an_extension`."""
+    import importlib
+
+    target, module, handler, argv = ENTRY_POINTS[name]
+    monkeypatch.setattr(importlib.import_module(f"gear_rig_sim.cli.{module}"), handler,
+                        _loads_an_extension(interrupt))
+    path, _, function = target.partition(":")
+    entry = getattr(importlib.import_module(path), function)
+    return lambda: int(entry(argv))
+
+
+@pytest.mark.parametrize("name", ENTRY_POINTS)
 def test_a_ctrl_c_that_an_import_turned_into_an_error_is_the_interruption(
-    cli: Callable[..., Done], monkeypatch: pytest.MonkeyPatch
+    name: str, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from gear_rig_sim.cli import simulate
+    before = signal.getsignal(signal.SIGINT)
+    assert _entry(name, monkeypatch, interrupt=True)() == 130
+    assert capsys.readouterr().err == "gear-rig-sim: interrupted\n"
+    assert signal.getsignal(signal.SIGINT) is before  # restored
+    assert not interrupted()  # nor left noted for the next command line in this process
 
-    monkeypatch.setattr(simulate, "simulate", _loads_an_extension(interrupt=True))
-    done = cli("simulate", "--duration", "0.01", "--out", "x.csv")
-    assert (done.returncode, done.stderr) == (130, "gear-rig-sim: interrupted\n")
 
-
-def test_an_import_error_without_a_ctrl_c_is_not_hidden(
-    cli: Callable[..., Done], monkeypatch: pytest.MonkeyPatch
-) -> None:
-    from gear_rig_sim.cli import simulate
-
-    monkeypatch.setattr(simulate, "simulate", _loads_an_extension(interrupt=False))
+@pytest.mark.parametrize("name", ENTRY_POINTS)
+def test_an_import_error_without_a_ctrl_c_is_not_hidden(name: str, monkeypatch: pytest.MonkeyPatch) -> None:
     with pytest.raises(ImportError, match="a real failure"):
-        cli("simulate", "--duration", "0.01", "--out", "x.csv")
+        _entry(name, monkeypatch, interrupt=False)()
 
 
 # -- through a real process ------------------------------------------------------------------

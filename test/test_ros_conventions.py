@@ -221,7 +221,7 @@ def test_each_ticks_clock_goes_out_before_its_data_and_a_sim_time_node_keeps_to_
     assert checked > 20
     nows = [now for now, _, _ in taken]
     assert nows == sorted(nows)  # the node's clock never went back
-    assert 0 <= nows[0] and nows[-1] * 1e-9 <= sent[-1][1] + 1e-9  # the rig's simulation time, not the wall's
+    assert nows[0] >= 0 and nows[-1] * 1e-9 <= sent[-1][1] + 1e-9  # the rig's simulation time, not the wall's
     assert final * 1e-9 == pytest.approx(sent[-1][1], abs=1e-9)
 
 

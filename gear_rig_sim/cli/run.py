@@ -25,16 +25,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar, cast
 
 from gear_rig_sim.cli.options import (
-    PROG,
     OneLineParser,
     add_config_options,
     add_rerun_option,
     check_duration,
     check_output,
     check_rerun,
-    dispatch,
     resolve_params,
-    split_ros_args,
 )
 from gear_rig_sim.errors import ConfigError
 from gear_rig_sim.interrupts import StopRequest, stop_on_signals
@@ -281,15 +278,11 @@ def build_node_parser(prog: str = "gear_rig_node", default_backend: str = "rclpy
 
 
 def node_main(argv: Sequence[str] | None = None) -> int:
-    """``gear_rig_node``: the rig on rclpy (``--backend dds`` for machines without ROS 2)."""
-    try:
-        own, ros_args = split_ros_args(sys.argv[1:] if argv is None else argv)
-        args = build_node_parser().parse_args(own)
-        args.ros_args = ros_args
-    except KeyboardInterrupt:  # before the rig's own handlers: one line, as gear-rig-sim says it
-        print(f"{PROG}: interrupted", file=sys.stderr)
-        return 130
-    return dispatch(args)
+    """``gear_rig_node``: the rig on rclpy (``--backend dds`` for machines without ROS 2); a
+    Ctrl-C before the rig's own handlers is one line, as ``gear-rig-sim`` says it."""
+    from gear_rig_sim.cli.main import command_line
+
+    return command_line(sys.argv[1:] if argv is None else argv, build_node_parser)
 
 
 __all__ = [
