@@ -12,10 +12,10 @@ from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     import argparse
-    from collections.abc import Callable, Sequence
+    from collections.abc import Sequence
 
 from gear_rig_sim.cli import PROG
-from gear_rig_sim.interrupts import interrupted, interrupting_sigint
+from gear_rig_sim.cli.command_line import command_line
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -40,38 +40,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``gear-rig-sim`` console script (:func:`command_line`)."""
+    """Entry point of the ``gear-rig-sim`` console script
+    (:func:`~gear_rig_sim.cli.command_line.command_line`)."""
     return command_line(sys.argv[1:] if argv is None else argv, build_parser)
 
 
-def command_line(argv: Sequence[str], build: Callable[[], argparse.ArgumentParser]) -> int:
-    """Parse ``argv`` with the parser ``build()`` makes and run its command (``--ros-args`` for
-    ``run`` or a parser without subcommands only). A Ctrl-C before the command has its own
-    handlers (while the modules load, the standard library's among them) is one line and exit
-    status 130, whichever error it caused where it landed."""
-    with interrupting_sigint():
-        try:
-            from gear_rig_sim.cli.options import dispatch, split_ros_args
-
-            own, ros_args = split_ros_args(argv)
-            parser = build()
-            args = parser.parse_args(own)
-            command = getattr(args, "command", None)
-            if ros_args and command not in (None, "run"):
-                parser.error(f"--ros-args belong to 'run' only, not to '{command}'")
-            args.ros_args = ros_args
-        except Exception:
-            if not interrupted():
-                raise
-            return _interrupted()
-        except KeyboardInterrupt:
-            return _interrupted()
-        return dispatch(args)
-
-
-def _interrupted() -> int:
-    print(f"{PROG}: interrupted", file=sys.stderr)
-    return 130
-
-
-__all__ = ["build_parser", "command_line", "main"]
+__all__ = ["build_parser", "main"]

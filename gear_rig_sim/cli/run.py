@@ -24,6 +24,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar, cast
 
+from gear_rig_sim.cli.command_line import command_line
 from gear_rig_sim.cli.options import (
     OneLineParser,
     add_config_options,
@@ -280,8 +281,6 @@ def build_node_parser(prog: str = "gear_rig_node", default_backend: str = "rclpy
 def node_main(argv: Sequence[str] | None = None) -> int:
     """``gear_rig_node``: the rig on rclpy (``--backend dds`` for machines without ROS 2); a
     Ctrl-C before the rig's own handlers is one line, as ``gear-rig-sim`` says it."""
-    from gear_rig_sim.cli.main import command_line
-
     return command_line(sys.argv[1:] if argv is None else argv, build_node_parser)
 
 
