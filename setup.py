@@ -65,7 +65,7 @@ setup(
     entry_points={
         "console_scripts": [
             "gear-rig-sim = gear_rig_sim.cli.main:main",
-            "gear_rig_node = gear_rig_sim.cli.run:node_main",
+            "gear_rig_node = gear_rig_sim.cli.node:node_main",
         ],
     },
 )

@@ -78,7 +78,8 @@ def interrupt() -> NoReturn:
 
 
 def interrupted() -> bool:
-    """Whether :func:`interrupt` has raised within :func:`interrupting_sigint`.
+    """Whether :func:`interrupt` has raised in the command line now running
+    (:func:`interrupting_sigint`, on the main thread).
 
     The exception it raises need not arrive as itself: an extension module whose import it
     interrupts (numpy's core, whose start-up imports ``datetime``) turns it into an
@@ -89,20 +90,25 @@ def interrupted() -> bool:
 @contextmanager
 def interrupting_sigint() -> Iterator[None]:
     """SIGINT raises :class:`KeyboardInterrupt`, as Python's own handler does, through
-    :func:`interrupt` (main thread only; restored afterwards). The command line's handler
-    until a command installs its own."""
+    :func:`interrupt`: the command line's handler until a command installs its own, and the
+    scope of :func:`interrupted`, which starts and ends clear. Main thread only (elsewhere it
+    changes nothing: signals reach the main thread alone)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
     def handler(signum: int, frame: FrameType | None) -> None:
         interrupt()
 
     _interrupted.clear()
-    main = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGINT, handler) if main else None
+    previous = signal.signal(signal.SIGINT, handler)
     try:
         yield
     finally:
-        if main:
+        try:
             signal.signal(signal.SIGINT, previous)
-        _interrupted.clear()  # the next command line in this process starts afresh
+        finally:
+            _interrupted.clear()  # the next command line in this process starts afresh
 
 
 __all__ = [

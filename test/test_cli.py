@@ -4,6 +4,7 @@ Ctrl-C through a real process (``integration``)."""
 
 from __future__ import annotations
 
+import argparse
 import shutil
 import signal
 import subprocess
@@ -195,7 +196,7 @@ def _loads_an_extension(interrupt: bool) -> Callable[[object], int]:
 ENTRY_POINTS = {
     "gear-rig-sim": ("gear_rig_sim.cli.main:main", "simulate", "simulate",
                      ["simulate", "--duration", "0.01", "--out", "x.csv"]),
-    "gear_rig_node": ("gear_rig_sim.cli.run:node_main", "run", "run_command", ["--duration", "0.01"]),
+    "gear_rig_node": ("gear_rig_sim.cli.node:node_main", "run", "run_command", ["--duration", "0.01"]),
 }
 
 
@@ -226,6 +227,26 @@ def test_a_ctrl_c_that_an_import_turned_into_an_error_is_the_interruption(
 def test_an_import_error_without_a_ctrl_c_is_not_hidden(name: str, monkeypatch: pytest.MonkeyPatch) -> None:
     with pytest.raises(ImportError, match="a real failure"):
         _entry(name, monkeypatch, interrupt=False)()
+
+
+@pytest.mark.parametrize("interrupt", [True, False], ids=["ctrl-c", "no-ctrl-c"])
+def test_the_same_while_the_command_line_loads(interrupt: bool, capsys: pytest.CaptureFixture[str]) -> None:
+    """The parser's modules load under the command line's handler: an error a Ctrl-C caused
+    there is the interruption; one without a Ctrl-C is not hidden."""
+    from gear_rig_sim.cli.command_line import command_line
+
+    load = _loads_an_extension(interrupt)
+
+    def build() -> argparse.ArgumentParser:
+        load(None)
+        raise AssertionError("unreachable: the load raises")
+
+    if interrupt:
+        assert command_line([], build) == 130
+        assert capsys.readouterr().err == "gear-rig-sim: interrupted\n"
+    else:
+        with pytest.raises(ImportError, match="a real failure"):
+            command_line([], build)
 
 
 # -- through a real process ------------------------------------------------------------------

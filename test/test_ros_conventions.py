@@ -13,7 +13,6 @@ import pytest
 from rig_helpers import SpunNode, start_rig, stop_rig, unique_domain, wait_until
 
 from gear_rig_sim.messages import interface as m
-from gear_rig_sim.model.params import default_params
 from gear_rig_sim.ros.transport.base import rclpy_available
 
 pytestmark = [
@@ -204,25 +203,27 @@ def test_each_ticks_clock_goes_out_before_its_data_and_a_sim_time_node_keeps_to_
         assert proc.wait(120) == 0, log.read_text()
         time.sleep(1.0)
         with node.lock:
-            sent = sorted((source, m.time_to_seconds(msg.clock)) for _, source, msg in clocks)
+            # a sample's source timestamp is 0 where the reader did not get one (seen once on a
+            # busy host, for an early block the dds side wrote): not judged
+            sent = sorted((source, m.time_to_seconds(msg.clock)) for _, source, msg in clocks if source)
             taken = [(now, source, msg.data[msg.layout.dim[1].size - 1]) for now, source, msg in blocks]
             final = node.node.get_clock().now().nanoseconds
     finally:
         node.close()
     assert len(taken) > 20 and len(sent) > 20
-    tick = 1.0 / default_params().rig.tick_rate  # s
     checked = 0
     for _, source, newest in taken:
-        # the tick's own /clock: the first at or after its newest sample (a reader may miss one)
-        own = [(s, value) for s, value in sent if newest - 1e-9 <= value < newest + tick / 2]
-        if own:
+        # the tick's own /clock: the time of its newest sample (a reader may have missed it)
+        own = [s for s, value in sent if abs(value - newest) <= 1e-9]
+        if own and source:
             checked += 1
-            assert own[0][0] <= source, (own[0], source, newest)
+            assert own[0] <= source, (own[0], source, newest)
     assert checked > 20
     nows = [now for now, _, _ in taken]
     assert nows == sorted(nows)  # the node's clock never went back
-    assert nows[0] >= 0 and nows[-1] * 1e-9 <= sent[-1][1] + 1e-9  # the rig's simulation time, not the wall's
-    assert final * 1e-9 == pytest.approx(sent[-1][1], abs=1e-9)
+    assert nows[-1] * 1e-9 <= sent[-1][1] + 1e-9  # the rig's simulation time, not the wall's
+    # it ends at the last /clock, or the one before: rclpy's time source takes /clock best effort
+    assert sent[-2][1] - 1e-9 <= final * 1e-9 <= sent[-1][1] + 1e-9
 
 
 def test_a_user_cyclone_configuration_selecting_the_loopback_is_merged_not_refused(

@@ -1,6 +1,6 @@
 """The command line: ``gear-rig-sim`` (``main``: ``simulate``, ``run``, ``sweep``,
 ``reproduce``, ``datasets``, one module each; ``options``: what they share), ``gear_rig_node``
-(``run.node_main``), what both do around their parser (``command_line``), and the contracts
+(``node``), what both do around their parser (``command_line``), and the contracts
 document built from the commands and the layers below (``interfaces``: docs/interfaces.md)."""
 
 #: The command's name (here, so that a Ctrl-C while the command line loads can say it).

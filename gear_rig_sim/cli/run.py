@@ -278,12 +278,6 @@ def build_node_parser(prog: str = "gear_rig_node", default_backend: str = "rclpy
     return parser
 
 
-def node_main(argv: Sequence[str] | None = None) -> int:
-    """``gear_rig_node``: the rig on rclpy (``--backend dds`` for machines without ROS 2); a
-    Ctrl-C before the rig's own handlers is one line, as ``gear-rig-sim`` says it."""
-    return command_line(sys.argv[1:] if argv is None else argv, build_node_parser)
-
-
 __all__ = [
     "BACKENDS",
     "RECORD_SUFFIXES",
@@ -294,10 +288,9 @@ __all__ = [
     "configure_logging",
     "free_name",
     "make_sinks",
-    "node_main",
     "run_command",
     "run_rig",
 ]
 
-if __name__ == "__main__":
-    sys.exit(node_main())
+if __name__ == "__main__":  # python -m gear_rig_sim.cli.run: gear_rig_node
+    sys.exit(command_line(sys.argv[1:], build_node_parser))

@@ -41,6 +41,7 @@ from types import ModuleType, TracebackType
 from typing import Protocol, runtime_checkable
 
 from gear_rig_sim.errors import ConfigError
+from gear_rig_sim.interrupts import interrupted
 from gear_rig_sim.sweeps.runs import FAILED, Row, RunSpec, groups_of, manifest_row, run_group_at, warm_up
 from gear_rig_sim.sweeps.storage import Location
 
@@ -194,6 +195,8 @@ def _dask_module() -> ModuleType:
     try:  # by name, as the transports are: the dask module builds on this one
         return importlib.import_module("gear_rig_sim.sweeps.dask_executor")
     except ImportError as exc:
+        if interrupted():  # a Ctrl-C the import turned into an error: the interruption it was
+            raise
         raise ConfigError(
             "--executor dask", f"needs dask.distributed ({exc}); install it with pip install 'gear_rig_sim[dask]'"
         ) from None

@@ -18,6 +18,7 @@ from collections.abc import Callable, Iterable, Mapping
 from typing import Any, Protocol
 
 from gear_rig_sim.errors import TransportError
+from gear_rig_sim.interrupts import interrupted
 from gear_rig_sim.messages.interface import NODE_NAME, TopicSpec, resolve_topic
 from gear_rig_sim.model.params import Parameters
 
@@ -167,6 +168,8 @@ def backend_class(name: str) -> type[Any]:
     try:
         module = importlib.import_module(module_name)
     except ImportError as exc:
+        if interrupted():  # a Ctrl-C the import turned into an error: the interruption it was
+            raise
         raise TransportError(f"backend {name!r} is not usable here: {exc}") from exc
     cls: type[Any] = getattr(module, class_name)
     return cls
