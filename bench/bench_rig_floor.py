@@ -145,7 +145,6 @@ def _measured(side: str, loop: str, client_kind: str, seconds: float) -> dict[st
         raise RuntimeError(f"the client received {received} ~/signals blocks of the {side} {loop} loop's "
                            f"{(WARM_UP + seconds) / TICK:.0f}: it was not watching")
     return result
-    return result
 
 
 def main(argv: list[str] | None = None) -> int:

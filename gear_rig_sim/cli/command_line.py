@@ -6,14 +6,13 @@ Light on purpose, as :mod:`gear_rig_sim.interrupts` is: it is imported before an
 
 from __future__ import annotations
 
-import sys
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     import argparse
     from collections.abc import Callable, Sequence
 
-from gear_rig_sim.cli import PROG
+from gear_rig_sim.cli import interrupted_status
 from gear_rig_sim.interrupts import interrupted, interrupting_sigint
 
 
@@ -36,15 +35,10 @@ def command_line(argv: Sequence[str], build: Callable[[], argparse.ArgumentParse
         except Exception:
             if not interrupted():
                 raise
-            return _interrupted()
+            return interrupted_status()
         except KeyboardInterrupt:
-            return _interrupted()
+            return interrupted_status()
         return dispatch(args)
-
-
-def _interrupted() -> int:
-    print(f"{PROG}: interrupted", file=sys.stderr)
-    return 130
 
 
 __all__ = ["command_line"]

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, NoReturn
 
-from gear_rig_sim.cli import PROG
+from gear_rig_sim.cli import PROG, interrupted_status
 from gear_rig_sim.errors import ConfigError, GearRigError, SimulationError
 from gear_rig_sim.interrupts import interrupted
 
@@ -318,13 +318,11 @@ def dispatch(args: argparse.Namespace) -> int:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"{PROG}: interrupted", file=sys.stderr)
-        return 130
+        return interrupted_status()
     except Exception:
         if not interrupted():  # an error a Ctrl-C caused where it landed (gear_rig_sim.interrupts)
             raise
-        print(f"{PROG}: interrupted", file=sys.stderr)
-        return 130
+        return interrupted_status()
 
 
 __all__ = [
